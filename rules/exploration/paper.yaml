@@ -1,0 +1,21 @@
+# Bounds and rates of the exploration strategies (Section IV). The paper names B_sigma, B_mu,
+# theta (update rate) and epsilon but gives no values; where a number is not from the paper it
+# says so. Initial scales are from the authors' code (facts.md section 3).
+action_noise:                # OU noise in action space (Section IV-A), on the policy's output a
+  theta: 0.15                # OU mean reversion (authors' code: "xi" in the paper)
+  dt: 0.01                   # OU time step (authors' code)
+  sigma_init: 0.2            # authors' code
+  sigma_min: 0.01            # exploration bounds: sigma stays in [sigma_min, sigma_max]; our choice
+  sigma_max: 0.4             # our choice (2 b)
+  b_sigma: 0.005             # B_sigma of Eq. 13, step of sigma per env step; our choice
+  b_mu: 0.05                 # B_mu of Eq. 14, bound of the dz mean shift; our choice
+  sigma_rule: centred        # Eq. 13 reading: 'centred' (sigmoid - 0.5, the prose) or 'as_written'
+param_noise:                 # parameter-space noise (Section IV-B), on the actor's weights
+  sigma_init: 0.15           # authors' code, simulation (0.2 on the robot)
+  sigma_min: 0.001           # exploration bounds; our choice
+  sigma_max: 1.0             # our choice
+  factor: 1.01               # Eq. 17
+  target_distance: 0.05      # delta for plain adaptive parameter noise (no feedback); our choice
+  update_rate: 0.1           # theta ("vartheta") of Eq. 19; our choice
+  epsilon: 0.01              # epsilon of Eq. 19; our choice
+  delta_rule: prose          # Eqs. 17/19 reading: 'prose' (better than average -> less noise) or 'as_written'
