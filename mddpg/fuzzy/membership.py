@@ -5,13 +5,14 @@ linearly to 1 at ``b``, 1 up to ``c``, falling linearly to 0 at ``d``. ``a == b`
 is a vertical edge: the value is 1 at ``b`` itself and 0 left of it. ``a = -inf`` (``d = +inf``)
 is a shoulder: the value stays 1 beyond the peak.
 
-- triangle ``[a, b, c]``             -> ``(a, b, b, c)``
-- trapezoid ``[a, b, c, d]``         -> ``(a, b, c, d)``
-- left shoulder ``{left_shoulder: [p, z]}``   1 up to ``p``, 0 from ``z`` on -> ``(-inf, -inf, p, z)``
-- right shoulder ``{right_shoulder: [z, p]}`` 0 up to ``z``, 1 from ``p`` on -> ``(z, p, inf, inf)``
+- triangle ``[a, b, c]``                     -> ``(a, b, b, c)``
+- trapezoid ``[a, b, c, d]``                 -> ``(a, b, c, d)``
+- ``{left_shoulder: [p, z]}``, 1 up to p     -> ``(-inf, -inf, p, z)``
+- ``{right_shoulder: [z, p]}``, 1 from p on  -> ``(z, p, inf, inf)``
 
-Evaluation uses ``mu = clip(min((x - b) * s_rise, (c - x) * s_fall) + 1, 0, 1)``, with ``s_rise = 1 / (b - a)`` (``EDGE`` for a vertical edge, 0
-for a shoulder), which handles all four shapes without branches.
+Evaluation: ``mu = clip(min((x - b) * s_rise, (c - x) * s_fall) + 1, 0, 1)`` with
+``s_rise = 1 / (b - a)`` (``EDGE`` for a vertical edge, 0 for a shoulder), which handles all four
+shapes without branches.
 """
 
 from __future__ import annotations
