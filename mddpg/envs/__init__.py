@@ -1,0 +1,30 @@
+"""Pure-numpy physics of pegs and holes (batched), gymnasium environments, task variants."""
+
+from mddpg.envs.config import START_MODES, TaskConfig, TaskConfigError, load_task
+from mddpg.envs.sim import (
+    REASONS,
+    ActionMap,
+    BatchedPegInHole,
+    Geometry,
+    RewardFn,
+    StepData,
+    forces_batch,
+    forces_one,
+    sample_start,
+)
+
+__all__ = [
+    "REASONS",
+    "START_MODES",
+    "ActionMap",
+    "BatchedPegInHole",
+    "Geometry",
+    "RewardFn",
+    "StepData",
+    "TaskConfig",
+    "TaskConfigError",
+    "forces_batch",
+    "forces_one",
+    "load_task",
+    "sample_start",
+]

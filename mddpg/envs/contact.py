@@ -1,0 +1,180 @@
+"""Closed-form point-contact model of rigid pegs in elastic holes (paper Section V, Eqs. 21-24).
+
+Frames and signs: base frame at the bottom of the holes, Z up; hole ``k`` is a vertical cylinder of
+radius ``R`` from z = 0 to z = H with an optional 45-degree chamfer of size ``c`` at its rim. The
+pose is ``[Px, Py, Pz, Ox, Oy, Oz]``: the tool point O' in mm and fixed-axis angles in deg,
+``R = Rz(Oz) @ Ry(Oy) @ Rx(Ox)``. Peg ``k``'s tip centre is ``P + R @ (qx, qy, -h)`` and its axis
+``u = R @ e_z``. Forces and moments are those acting ON the pegs; moments are about O' in Nm.
+
+For each peg-hole pair the points of largest penetration are found in closed form:
+
+* lower contact: the point of the tip circle farthest from the hole axis, ``c + r w`` with ``w``
+  the unit vector in the tip plane whose horizontal part points away from the axis (exact to first
+  order in the tilt). If it lies inside the hole's material, its penetration is the distance to the
+  nearest surface: wall (normal force horizontal, towards the axis), chamfer (normal at 45 deg) or
+  top face (axial contact, normal +Z);
+* upper contact: where the rim (the lower edge of the chamfer, z = H - c) meets the peg's side: the
+  generator line farthest from the hole axis at that height; normal force horizontal;
+* bottom: the lowest point of the tip circle below z = 0 (axial, normal +Z).
+
+If the upper and lower contacts lie on the same side (a line contact along one generator), only
+the one of larger penetration is kept: "the point with the largest deformation is the contact
+point". On opposite sides (a tilted peg, two-point contact) both act.
+
+Normal force ``E * delta`` (Eq. 21); friction ``mu * E * delta`` (Eq. 22) along the peg axis,
+against the axial component of this step's translation, on wall, chamfer and rim contacts.
+
+The kernel :func:`peg_contact` is written once with elementwise operations and runs on two
+backends: numpy arrays of shape (N, K) (:data:`NUMPY`) and Python floats (:data:`SCALAR`), so the
+batched and the one-environment paths evaluate the same expressions.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+__all__ = ["NUMPY", "SCALAR", "PegGeometry", "peg_contact", "rotation", "contact_batch"]
+
+_TINY = 1e-12
+_INF = math.inf
+_S2 = 1.0 / math.sqrt(2.0)
+_DEG = math.pi / 180.0
+
+
+def _sw(c, a, b):
+    return a if c else b
+
+
+def _ssign(x):
+    return (x > 0.0) - (x < 0.0)
+
+
+NUMPY = SimpleNamespace(
+    sqrt=np.sqrt, where=np.where, maximum=np.maximum, minimum=np.minimum, sign=np.sign
+)
+SCALAR = SimpleNamespace(sqrt=math.sqrt, where=_sw, maximum=max, minimum=min, sign=_ssign)
+
+
+class PegGeometry(SimpleNamespace):
+    """Per-peg constants: r, R, H, zc (rim height H - c), c, Rc (R + c), E, mu, L, hx, hy, qx, qy.
+
+    Values are floats (scalar backend) or arrays of shape (K,) (numpy backend).
+    """
+
+
+def rotation(B, ox, oy, oz, cos, sin):
+    """Entries of ``R = Rz(oz) Ry(oy) Rx(ox)`` (angles in deg), row-major, as a 9-tuple."""
+    a, b, g = ox * _DEG, oy * _DEG, oz * _DEG
+    ca, sa, cb, sb, cg, sg = cos(a), sin(a), cos(b), sin(b), cos(g), sin(g)
+    return (
+        cg * cb,
+        cg * sb * sa - sg * ca,
+        cg * sb * ca + sg * sa,
+        sg * cb,
+        sg * sb * sa + cg * ca,
+        sg * sb * ca - cg * sa,
+        -sb,
+        cb * sa,
+        cb * ca,
+    )
+
+
+def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
+    """Force (N) and moment about O' (Nm) on one peg (or an (N, K) array of pegs).
+
+    ``l = c - P``: tip centre relative to O' (mm); ``p = P`` (mm); ``u`` the peg axis; ``vu`` the
+    axial component of this step's translation (mm), for the friction direction.
+    Returns ``(fx, fy, fz, mx, my, mz, depth)``; depth = H - tip centre height (mm).
+    """
+    cx, cy, cz = px + lx, py + ly, pz + lz
+    r, R, H, zc, E, mu = g.r, g.R, g.H, g.zc, g.E, g.mu
+    fs = -B.sign(vu)  # friction sense along +u
+    # ---- lower contact: tip circle point farthest from the hole axis
+    ex, ey = cx - g.hx, cy - g.hy
+    inv = 1.0 / B.maximum(B.sqrt(ex * ex + ey * ey), _TINY)
+    nx, ny = ex * inv, ey * inv
+    t = nx * ux + ny * uy
+    wx, wy, wz = nx - t * ux, ny - t * uy, -t * uz
+    k = r / B.maximum(B.sqrt(wx * wx + wy * wy + wz * wz), _TINY)
+    wx, wy, wz = wx * k, wy * k, wz * k
+    qx, qy, z2 = ex + wx, ey + wy, cz + wz
+    r2 = B.sqrt(qx * qx + qy * qy)
+    inv = 1.0 / B.maximum(r2, _TINY)
+    n2x, n2y = qx * inv, qy * inv
+    rho = R + B.minimum(B.maximum(z2 - zc, 0.0), g.c)
+    d_wall = B.where(z2 <= zc, r2 - R, _INF)
+    d_ch = B.where(g.c > 0.0, (r2 - R - (z2 - zc)) * _S2, _INF)
+    d_top = B.where(r2 >= g.Rc, H - z2, _INF)
+    d_side = B.minimum(d_wall, d_ch)
+    inside = B.where(z2 < H, r2 > rho, False)
+    d2 = B.where(inside, B.minimum(d_side, d_top), 0.0)
+    top = d_top <= d_side
+    kz = B.where(top, 1.0, B.where(d_ch < d_wall, _S2, 0.0))
+    kl = B.where(top, 0.0, B.where(d_ch < d_wall, _S2, 1.0))
+    # ---- upper contact: rim (z = zc) against the generator farthest from the hole axis
+    s = (zc - cz) / uz
+    ax, ay = ex + s * ux, ey + s * uy
+    inv = 1.0 / B.maximum(B.sqrt(ax * ax + ay * ay), _TINY)
+    mx_, my_ = ax * inv, ay * inv
+    t = mx_ * ux + my_ * uy
+    vx, vy, vz = mx_ - t * ux, my_ - t * uy, -t * uz
+    k = r / B.maximum(B.sqrt(vx * vx + vy * vy + vz * vz), _TINY)
+    vx, vy, vz = vx * k, vy * k, vz * k
+    s1 = (zc - cz - vz) / uz
+    gx, gy = ex + vx + s1 * ux, ey + vy + s1 * uy
+    r1 = B.sqrt(gx * gx + gy * gy)
+    inv = 1.0 / B.maximum(r1, _TINY)
+    n1x, n1y = gx * inv, gy * inv
+    d1 = B.where(s1 > 0.0, B.where(s1 < g.L, B.maximum(r1 - R, 0.0), 0.0), 0.0)
+    # ---- line contact on one side: keep the larger penetration only
+    same = n1x * n2x + n1y * n2y > 0.0
+    keep1 = d1 >= d2
+    d1 = B.where(same, B.where(keep1, d1, 0.0), d1)
+    d2 = B.where(same, B.where(keep1, 0.0, d2), d2)
+    # ---- bottom of the hole (axial)
+    sxy = B.sqrt(B.maximum(1.0 - uz * uz, 0.0))
+    db = B.maximum(-(cz - r * sxy), 0.0)
+    # ---- forces (N) on the peg
+    f1, f2, fb = E * d1, E * d2, E * db
+    # friction on rim and side contacts; the top-face contact has none
+    fr = mu * fs * (f1 + B.where(top, 0.0, f2))
+    f1x, f1y = -f1 * n1x, -f1 * n1y
+    f2x, f2y, f2z = -f2 * kl * n2x, -f2 * kl * n2y, f2 * kz
+    frx, fry, frz = fr * ux, fr * uy, fr * uz
+    fx = f1x + f2x + frx
+    fy = f1y + f2y + fry
+    fz = f2z + fb + frz
+    # ---- moments about O' (N*mm -> Nm); contact points relative to O'; the bottom contact acts
+    # below the tip centre (its lateral offset, at most r * tilt, is neglected)
+    a1x, a1y, a1z = lx + vx + s1 * ux, ly + vy + s1 * uy, lz + vz + s1 * uz
+    a2x, a2y, a2z = lx + wx, ly + wy, lz + wz
+    # friction of each contact acts at its own point: split fr in two parts
+    fr1 = mu * fs * f1
+    fr2 = fr - fr1
+    g1x, g1y, g1z = f1x + fr1 * ux, f1y + fr1 * uy, fr1 * uz
+    g2x, g2y, g2z = f2x + fr2 * ux, f2y + fr2 * uy, f2z + fr2 * uz
+    mx = (a1y * g1z - a1z * g1y) + (a2y * g2z - a2z * g2y) + ly * fb
+    my = (a1z * g1x - a1x * g1z) + (a2z * g2x - a2x * g2z) - lx * fb
+    mz = (a1x * g1y - a1y * g1x) + (a2x * g2y - a2y * g2x)
+    return fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz
+
+
+def contact_batch(g, rot9, pose, vu_motion):
+    """Numpy path. ``pose`` (N, 6); ``rot9`` 9 arrays (N,); ``vu_motion`` (N, 3) translation.
+
+    Returns ``F`` (N, 3), ``M`` (N, 3) and per-peg depth (N, K).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = (x[:, None] for x in rot9)
+    qx, qy, h = g.qx, g.qy, g.h
+    lx = r00 * qx + r01 * qy - r02 * h
+    ly = r10 * qx + r11 * qy - r12 * h
+    lz = r20 * qx + r21 * qy - r22 * h
+    vu = vu_motion[:, 0:1] * r02 + vu_motion[:, 1:2] * r12 + vu_motion[:, 2:3] * r22
+    out = peg_contact(
+        NUMPY, g, lx, ly, lz, pose[:, 0:1], pose[:, 1:2], pose[:, 2:3], r02, r12, r22, vu
+    )
+    fm = np.stack([o.sum(axis=1) for o in out[:6]], axis=1)
+    return fm, out[6]

@@ -1,0 +1,354 @@
+"""The quasi-static multiple peg-in-hole simulator: batched numpy core and a scalar fast path.
+
+One step (both paths, same order of operations):
+
+1. the policy action ``a`` (N, 6) is clipped to the action map's ``[low, high]``;
+2. the injected :class:`ActionMap` turns it into the executed pose increment
+   ``[dx, dy, dz (mm), ax, ay, az (deg)]`` in the base frame from the last measured ``[F, M]``
+   (for the P controller: Eqs. 6-7 plus a per-step clamp);
+3. Gaussian action noise is added (robot execution, Section V-B);
+4. the pose is updated: ``P += d``, ``O += alpha`` (rotations about O'; the fixed-axis angles are
+   incremented, exact to first order for the small per-step rotations);
+5. contact forces at the new pose (:mod:`mddpg.envs.contact`), then sensor noise (Eq. 24
+   additive, or the authors' multiplicative) and an optional clip of Fz;
+6. depth, success (every peg at the goal depth), failure (a force or moment component beyond the
+   safety limits) and truncation at K_max; the reward from the injected ``reward_fn`` (0 without).
+
+Random numbers: per step one ``standard_normal((N, 6))`` draw for the action noise (only if its
+std is not zero) followed by one for the sensor noise (only if enabled), from one
+``numpy.random.Generator``; with N = 1 the scalar path draws exactly the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+from mddpg.envs.config import TaskConfig
+from mddpg.envs.contact import NUMPY, SCALAR, PegGeometry, contact_batch, peg_contact, rotation
+
+__all__ = [
+    "ActionMap",
+    "StepData",
+    "RewardFn",
+    "Geometry",
+    "forces_batch",
+    "forces_one",
+    "sample_start",
+    "BatchedPegInHole",
+    "REASONS",
+]
+
+REASONS = ("", "success", "force_limit", "moment_limit", "max_steps")
+"""Why an episode ended: index 0 = still running."""
+
+
+@runtime_checkable
+class ActionMap(Protocol):
+    """Maps the policy's action to the executed pose increment.
+
+    ``low``/``high``: bounds (6,) of the policy action space. ``map(a, fm)`` with ``a`` (N, 6)
+    and the measured ``fm = [F, M]`` (N, 6) returns ``(executed (N, 6), expert (N, 6))`` where
+    ``expert`` is what the zero action would execute (the P controller's ``a_e``; zeros for a
+    direct map). ``map_one`` does the same for one environment with sequences of 6 floats and
+    must give the same numbers.
+    """
+
+    low: np.ndarray
+    high: np.ndarray
+
+    def map(self, a: np.ndarray, fm: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def map_one(
+        self, a: Sequence[float], fm: Sequence[float]
+    ) -> tuple[list[float], list[float]]: ...
+
+
+class StepData(NamedTuple):
+    """What a batched reward function sees after a step. Arrays have leading dimension N."""
+
+    depth: np.ndarray  # (N,) mm, minimum over pegs
+    dz: np.ndarray  # (N,) mm, executed z translation towards the goal (positive = deeper)
+    f_max: np.ndarray  # (N,) N, max |F_i| (measured)
+    m_max: np.ndarray  # (N,) Nm, max |M_i| (measured)
+    success: np.ndarray  # (N,) bool
+    failed: np.ndarray  # (N,) bool
+    steps: np.ndarray  # (N,) int, steps taken in the episode including this one
+    k_max: int
+    goal_depth: float
+    executed: np.ndarray  # (N, 6) executed action [mm, deg]
+    force: np.ndarray  # (N, 3) measured F (N)
+    moment: np.ndarray  # (N, 3) measured M (Nm)
+
+
+RewardFn = Callable[[StepData], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Per-peg constants for both backends, built from a :class:`TaskConfig`."""
+
+    batch: PegGeometry
+    pegs: tuple[PegGeometry, ...]
+
+    @classmethod
+    def from_task(cls, t: TaskConfig) -> Geometry:
+        pegs = []
+        for k in range(t.n_pegs):
+            qx, qy = t.peg_xy[k]
+            hx, hy = qx + t.hole_offsets[k][0], qy + t.hole_offsets[k][1]
+            R = 0.5 * t.hole_diameter[k]
+            pegs.append(
+                PegGeometry(
+                    r=0.5 * t.peg_diameter[k],
+                    R=R,
+                    H=t.hole_depth,
+                    c=t.chamfer,
+                    zc=t.hole_depth - t.chamfer,
+                    Rc=R + t.chamfer,
+                    E=t.stiffness,
+                    mu=t.friction,
+                    L=t.peg_length[k],
+                    hx=hx,
+                    hy=hy,
+                    qx=qx,
+                    qy=qy,
+                    h=t.tool_point_height,
+                )
+            )
+        keys = vars(pegs[0]).keys()
+        batch = PegGeometry(**{k: np.array([vars(p)[k] for p in pegs]) for k in keys})
+        return cls(batch=batch, pegs=tuple(pegs))
+
+
+def _rot_np(pose: np.ndarray):
+    return rotation(NUMPY, pose[:, 3], pose[:, 4], pose[:, 5], np.cos, np.sin)
+
+
+def forces_batch(
+    geom: Geometry, pose: np.ndarray, motion: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Noise-free ``[F, M]`` (N, 6) and per-peg depth (N, K) at ``pose`` (N, 6).
+
+    ``motion`` (N, 3): this step's translation (mm), sets the friction direction (none if None).
+    """
+    pose = np.asarray(pose, dtype=float)
+    if motion is None:
+        motion = np.zeros((pose.shape[0], 3))
+    return contact_batch(geom.batch, _rot_np(pose), pose, motion)
+
+
+def forces_one(
+    geom: Geometry, pose: Sequence[float], motion: Sequence[float] = (0.0, 0.0, 0.0)
+) -> tuple[list[float], list[float]]:
+    """Scalar path of :func:`forces_batch` for one pose: ``([F, M] (6), depths (K))``."""
+    px, py, pz, ox, oy, oz = pose
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(SCALAR, ox, oy, oz, math.cos, math.sin)
+    vu = motion[0] * r02 + motion[1] * r12 + motion[2] * r22
+    fx = fy = fz = mx = my = mz = 0.0
+    depths = []
+    for g in geom.pegs:
+        qx, qy, h = g.qx, g.qy, g.h
+        lx = r00 * qx + r01 * qy - r02 * h
+        ly = r10 * qx + r11 * qy - r12 * h
+        lz = r20 * qx + r21 * qy - r22 * h
+        o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu)
+        fx += o[0]
+        fy += o[1]
+        fz += o[2]
+        mx += o[3]
+        my += o[4]
+        mz += o[5]
+        depths.append(o[6])
+    return [fx, fy, fz, mx, my, mz], depths
+
+
+def sample_start(
+    task: TaskConfig,
+    geom: Geometry,
+    rng: np.random.Generator,
+    n: int,
+    mode: str | None = None,
+    pose: Sequence[float] | None = None,
+) -> np.ndarray:
+    """Start poses (n, 6).
+
+    ``random`` (the paper's "random initial pose in a limited range where contact is detected"):
+    ``Px, Py ~ U(-xy, xy)``, tips ``U(depth)`` mm below the top face, ``Oi ~ U(-angles_i,
+    angles_i)``; a pose is kept if its noise-free max force component is at least ``min_force``
+    and below the safety limits; the others are redrawn, at most ``max_tries`` rounds, else
+    ``RuntimeError``. ``robustness`` (Section VI-B): coaxial pose at ``robustness.depth``, then
+    rotated by ``rotate_z`` deg about base Z through O' and shifted ``shift_y`` mm along Y.
+    ``exact``: ``pose`` (or ``start.pose``) for every environment.
+    """
+    mode = mode or task.start_mode
+    if mode == "exact" or pose is not None:
+        p = pose if pose is not None else task.start_pose
+        if p is None:
+            raise ValueError("start mode 'exact' needs a pose [Px, Py, Pz, Ox, Oy, Oz]")
+        p = np.asarray(p, dtype=float)
+        if p.shape != (6,):
+            raise ValueError(f"pose must have 6 values [Px, Py, Pz, Ox, Oy, Oz], got {p.shape}")
+        return np.tile(p, (n, 1))
+    if mode == "robustness":
+        p = np.array(task.nominal_pose(task.robust_depth))
+        p[1] += task.robust_shift_y
+        p[5] += task.robust_rotate_z
+        return np.tile(p, (n, 1))
+    if mode != "random":
+        raise ValueError(f"unknown start mode {mode!r}; allowed: random | robustness | exact")
+    out = np.empty((n, 6))
+    todo = np.arange(n)
+    lim = np.array([task.start_xy, task.start_xy, 0.0, *task.start_angles])
+    base = np.array(task.nominal_pose(0.0))
+    for _ in range(task.start_max_tries):
+        m = todo.size
+        p = base + rng.uniform(-1.0, 1.0, size=(m, 6)) * lim
+        p[:, 2] -= rng.uniform(task.start_depth[0], task.start_depth[1], size=m)
+        fm, _ = forces_batch(geom, p)
+        f = np.abs(fm[:, :3]).max(axis=1)
+        mm = np.abs(fm[:, 3:]).max(axis=1)
+        ok = (f >= task.start_min_force) & (f < task.max_force) & (mm < task.max_moment)
+        out[todo[ok]] = p[ok]
+        todo = todo[~ok]
+        if todo.size == 0:
+            return out
+    raise RuntimeError(
+        f"task '{task.name}': no start pose in contact (max force >= {task.start_min_force} N) "
+        f"and within the safety limits after {task.start_max_tries} rounds; widen start.xy / "
+        "start.angles / start.depth or lower start.min_force"
+    )
+
+
+class BatchedPegInHole:
+    """N environments stepped at once (numpy). State arrays have leading dimension N."""
+
+    def __init__(
+        self,
+        task: TaskConfig,
+        action_map: ActionMap,
+        num_envs: int = 1,
+        reward_fn: RewardFn | None = None,
+        seed: int | None = None,
+    ):
+        self.task = task
+        self.geom = Geometry.from_task(task)
+        self.action_map = action_map
+        self.reward_fn = reward_fn
+        self.n = int(num_envs)
+        self.rng = np.random.default_rng(seed)
+        self.pose = np.zeros((self.n, 6))
+        self.fm = np.zeros((self.n, 6))
+        self.steps = np.zeros(self.n, dtype=np.int64)
+        self.f_max = np.zeros(self.n)
+        self.m_max = np.zeros(self.n)
+        t = task
+        self._act_std = np.array([t.action_noise_translation] * 3 + [t.action_noise_rotation] * 3)
+        self._sens_std = np.array([t.sensor_noise_force] * 3 + [t.sensor_noise_moment] * 3)
+        self._use_act = bool(self._act_std.any())
+        self._use_sens = t.sensor_noise_kind != "none" and bool(self._sens_std.any())
+
+    # ------------------------------------------------------------------ measurement
+    def _measure(self, fm: np.ndarray) -> np.ndarray:
+        t = self.task
+        if self._use_sens:
+            z = self.rng.standard_normal(fm.shape)
+            if t.sensor_noise_kind == "additive":
+                fm = fm + z * self._sens_std
+            else:
+                fm = fm * (1.0 + z * self._sens_std)
+        if t.force_z_clip is not None:
+            fm[:, 2] = np.clip(fm[:, 2], t.force_z_clip[0], t.force_z_clip[1])
+        return fm
+
+    def obs(self) -> np.ndarray:
+        return np.concatenate([self.pose, self.fm], axis=1)
+
+    def reset(
+        self,
+        seed: int | None = None,
+        mask: np.ndarray | None = None,
+        mode: str | None = None,
+        pose: Sequence[float] | None = None,
+    ) -> tuple[np.ndarray, dict]:
+        """Reset all environments (or those in the boolean ``mask``)."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
+        if idx.size:
+            p = sample_start(self.task, self.geom, self.rng, idx.size, mode, pose)
+            fm, depths = forces_batch(self.geom, p)
+            self.pose[idx] = p
+            self.fm[idx] = self._measure(fm)
+            self.steps[idx] = 0
+            self.f_max[idx] = np.abs(self.fm[idx, :3]).max(axis=1)
+            self.m_max[idx] = np.abs(self.fm[idx, 3:]).max(axis=1)
+        depth = self.task.hole_depth - (self.pose[:, 2] - self.task.tool_point_height)
+        info = {"depth": depth, "f_max": self.f_max.copy(), "m_max": self.m_max.copy()}
+        return self.obs(), info
+
+    # ------------------------------------------------------------------ step
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        t = self.task
+        a = np.clip(np.asarray(action, dtype=float), self.action_map.low, self.action_map.high)
+        executed, expert = self.action_map.map(a, self.fm)
+        if self._use_act:
+            executed = executed + self.rng.standard_normal(executed.shape) * self._act_std
+        prev_f, prev_m = self.f_max, self.m_max
+        self.pose = self.pose + executed
+        fm, depths = contact_batch(self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3])
+        self.fm = self._measure(fm)
+        self.steps = self.steps + 1
+        self.f_max = np.abs(self.fm[:, :3]).max(axis=1)
+        self.m_max = np.abs(self.fm[:, 3:]).max(axis=1)
+        depth = depths.min(axis=1)
+        over_f = self.f_max > t.max_force
+        over_m = self.m_max > t.max_moment
+        failed = over_f | over_m
+        success = (depth >= t.goal_depth) & ~failed
+        terminated = success | failed
+        truncated = (self.steps >= t.k_max) & ~terminated
+        reason = np.select([success, over_f, over_m, truncated], [1, 2, 3, 4], default=0).astype(
+            np.int8
+        )
+        dz = -executed[:, 2]
+        if self.reward_fn is None:
+            reward = np.zeros(self.n)
+        else:
+            data = StepData(
+                depth,
+                dz,
+                self.f_max,
+                self.m_max,
+                success,
+                failed,
+                self.steps,
+                t.k_max,
+                t.goal_depth,
+                executed,
+                self.fm[:, :3],
+                self.fm[:, 3:],
+            )
+            reward = np.asarray(self.reward_fn(data), dtype=float)
+        info = {
+            "depth": depth,
+            "peg_depth": depths,
+            "f_max": self.f_max,
+            "m_max": self.m_max,
+            "prev_f_max": prev_f,
+            "prev_m_max": prev_m,
+            "dz": dz,
+            "success": success,
+            "failed": failed,
+            "reason": reason,
+            "steps": self.steps,
+            "executed_action": executed,
+            "expert_action": expert,
+        }
+        return self.obs(), reward, terminated, truncated, info
