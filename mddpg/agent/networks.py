@@ -1,0 +1,108 @@
+"""Actor and critic networks of MDDPG (Section II-B/C, Fig. 2).
+
+Both networks use batch normalisation in their hidden dense layers (Section II-C, skill 2):
+``Linear -> BatchNorm1d -> ReLU``. The output layers have no normalisation and start small
+(uniform in +-``final_init``, 3e-3 as in DDPG), so an untrained actor outputs almost zero and the
+executed action equals the P controller's (Eq. 7 with a = 0).
+
+Batch norm and batch size 1: an action is chosen for one state at a time, where batch statistics
+are meaningless (and ``BatchNorm1d`` refuses a batch of one in train mode). The networks are
+therefore kept in **eval mode** (running statistics) for acting and for the target networks, and
+switched to **train mode** (batch statistics, running statistics updated) only inside an update.
+:class:`mddpg.agent.ddpg.DDPG` handles this; users of the bare modules must call ``.eval()``
+before acting.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Sizes of the actor and the critic.
+
+    Attributes:
+        obs_dim: state size (12: P, O, F, M, each normalised to [-1, 1]; Eq. 3).
+        act_dim: action size (6: dx, dy, dz, ax, ay, az; Eq. 2).
+        action_bound: b, the actor's output lies in [-b, b] (b = 0.2 in the paper, Section V-B).
+        actor_hidden: widths of the actor's hidden layers (authors' code: 64, 64).
+        critic_state_width: width of the critic's first-layer state branch (authors' code: 64).
+        critic_action_width: width of the critic's first-layer action branch (authors' code: 64).
+        critic_hidden: widths of the critic's hidden layers after the concatenation (code: 64).
+        batch_norm: batch normalisation in the hidden layers (paper: yes).
+        final_init: half-width of the uniform initialisation of both output layers.
+    """
+
+    obs_dim: int = 12
+    act_dim: int = 6
+    action_bound: float = 0.2
+    actor_hidden: Sequence[int] = (64, 64)
+    critic_state_width: int = 64
+    critic_action_width: int = 64
+    critic_hidden: Sequence[int] = (64,)
+    batch_norm: bool = True
+    final_init: float = 3e-3
+
+
+def _dense(n_in: int, n_out: int, batch_norm: bool) -> nn.Sequential:
+    """``Linear -> [BatchNorm1d] -> ReLU``."""
+    layers: list[nn.Module] = [nn.Linear(n_in, n_out)]
+    if batch_norm:
+        layers.append(nn.BatchNorm1d(n_out))
+    layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
+
+
+def _small_linear(n_in: int, n_out: int, bound: float) -> nn.Linear:
+    layer = nn.Linear(n_in, n_out)
+    nn.init.uniform_(layer.weight, -bound, bound)
+    nn.init.uniform_(layer.bias, -bound, bound)
+    return layer
+
+
+class Actor(nn.Module):
+    """Deterministic policy pi(s): (n, obs_dim) normalised states -> (n, act_dim) in [-b, b]."""
+
+    def __init__(self, cfg: NetworkConfig) -> None:
+        super().__init__()
+        widths = [cfg.obs_dim, *cfg.actor_hidden]
+        self.body = nn.Sequential(
+            *(_dense(a, b, cfg.batch_norm) for a, b in zip(widths[:-1], widths[1:], strict=True))
+        )
+        self.out = _small_linear(widths[-1], cfg.act_dim, cfg.final_init)
+        self.register_buffer("action_bound", torch.tensor(float(cfg.action_bound)))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.action_bound * torch.tanh(self.out(self.body(obs)))
+
+
+class Critic(nn.Module):
+    """Action value Q(s, a): separate first-layer branches for s and a (Section II-C, skill 3).
+
+    ``(n, obs_dim), (n, act_dim) -> (n, 1)``. The branch widths set how much capacity the state and
+    the action get; the two branch outputs are concatenated and passed through ``critic_hidden``.
+    """
+
+    def __init__(self, cfg: NetworkConfig) -> None:
+        super().__init__()
+        self.state_branch = _dense(cfg.obs_dim, cfg.critic_state_width, cfg.batch_norm)
+        self.action_branch = _dense(cfg.act_dim, cfg.critic_action_width, cfg.batch_norm)
+        widths = [cfg.critic_state_width + cfg.critic_action_width, *cfg.critic_hidden]
+        self.body = nn.Sequential(
+            *(_dense(a, b, cfg.batch_norm) for a, b in zip(widths[:-1], widths[1:], strict=True))
+        )
+        self.out = _small_linear(widths[-1], 1, cfg.final_init)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        h = torch.cat((self.state_branch(obs), self.action_branch(action)), dim=-1)
+        return self.out(self.body(h))
+
+
+def is_normalisation(module: nn.Module) -> bool:
+    """True for normalisation layers (their parameters are not perturbed by parameter noise)."""
+    return isinstance(module, nn.modules.batchnorm._BatchNorm | nn.LayerNorm | nn.GroupNorm)
