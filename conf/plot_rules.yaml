@@ -1,0 +1,26 @@
+# mddpg-plot-rules: membership functions, rule surfaces and cascade slices of a rule table.
+#   mddpg-plot-rules                                   # the default table, rules/reward/paper.yaml
+#   mddpg-plot-rules rules=reward/authors_code
+#   mddpg-plot-rules rules.sets.reward.and=min 'plot.fixed={dz: 0.5}'
+defaults:
+  - rules: reward/paper
+  - _self_
+
+plot:
+  resolution: 81          # grid points per axis of a surface
+  dpi: 110
+  # cascade slices: the final output over two crisp inputs, the others held at plot.fixed
+  # (null: every pair of crisp inputs)
+  slices: null
+  fixed: {}               # crisp input -> value for slices and surfaces of n>2-input sets;
+                          # inputs not given are held at the middle of their universe
+
+hydra:
+  searchpath:
+    - file://${mddpg_root:}
+  job:
+    chdir: false
+  run:
+    dir: outputs/plot_rules/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/plot_rules/${now:%Y-%m-%d_%H-%M-%S}

@@ -1,0 +1,1 @@
+"""Looking at results: rule surfaces, membership functions, force traces, learning curves."""
