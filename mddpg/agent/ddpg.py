@@ -1,0 +1,204 @@
+"""The MDDPG update (Section II-B/C, Eqs. 4-5), readable top to bottom.
+
+One call of :meth:`DDPG.update` on a replay mini-batch does, in this order:
+
+1. critic target (Eq. 4):  y = r + gamma * (1 - terminated) * Q'(s', pi'(s'))
+   A *terminated* transition (success or safety stop) has no future value; a *truncated* one
+   (step limit reached) still bootstraps from s', so the replay stores ``terminated`` only.
+2. critic step: minimise mean (Q(s, a) - y)^2  (+ optional L2 on the critic's weights, as in the
+   authors' code; off by default, the paper does not mention it).
+3. actor step (Eq. 5): minimise -mean Q(s, pi(s)), gradients reaching the actor only.
+4. soft target update: theta' <- theta' + tau (theta - theta'), and the batch-norm running
+   statistics copied from the online into the target networks (as Stable-Baselines3 does), so the
+   targets normalise with statistics that match their weights.
+
+Modes: online networks are in train mode (batch statistics) during steps 2-3 only; acting and the
+target networks use eval mode (running statistics), which also makes single-state acting valid.
+The critic's running statistics are updated by both its own pass on (s, a) and the actor-loss pass
+on (s, pi(s)); both are replay states and the latter are policy actions, which is what the target
+critic later sees.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from mddpg.agent.networks import Actor, Critic, NetworkConfig, is_normalisation
+from mddpg.agent.replay import Batch
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """Hyper-parameters; defaults from Table I unless marked.
+
+    Attributes:
+        net: network sizes (:class:`NetworkConfig`).
+        batch_size: mini-batch size (Table I: 64). Used by the caller when sampling.
+        actor_lr, critic_lr: Adam learning rates (Table I: 1e-3, 1e-2).
+        tau: soft target update rate (Table I: 1e-3).
+        gamma: discount (Table I: 0.95).
+        buffer_size: replay capacity (Table I: 1e4). Used by the caller to build the buffer.
+        critic_l2: L2 coefficient c, adds 0.5 * c * sum(W^2) over the critic's Linear weights
+            (not biases, not normalisation layers); authors' code 1e-2; default 0 (paper silent).
+        num_threads: passed to ``torch.set_num_threads`` at construction (1 is fastest for these
+            small networks); ``None`` leaves torch's setting alone.
+    """
+
+    net: NetworkConfig = field(default_factory=NetworkConfig)
+    batch_size: int = 64
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-2
+    tau: float = 1e-3
+    gamma: float = 0.95
+    buffer_size: int = 10_000
+    critic_l2: float = 0.0
+    num_threads: int | None = 1
+
+
+def _norm_buffers(module: nn.Module) -> list[torch.Tensor]:
+    """Running statistics (mean, var, count) of all normalisation layers, in module order."""
+    return [b for m in module.modules() if is_normalisation(m) for b in m.buffers(recurse=False)]
+
+
+class DDPG:
+    """Actor, critic, their targets and optimisers.
+
+    Args:
+        cfg: hyper-parameters.
+        seed: seeds the network initialisation (torch's global RNG is left untouched).
+    """
+
+    def __init__(self, cfg: DDPGConfig | None = None, seed: int = 0) -> None:
+        self.cfg = cfg = cfg or DDPGConfig()
+        if cfg.num_threads is not None:
+            torch.set_num_threads(cfg.num_threads)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.actor = Actor(cfg.net)
+            self.critic = Critic(cfg.net)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        for net in (self.actor, self.critic, self.actor_target, self.critic_target):
+            net.eval()
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        # Flat lists for the fused soft update, built once.
+        self._online_params = [*self.actor.parameters(), *self.critic.parameters()]
+        self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
+        self._online_stats = _norm_buffers(self.actor) + _norm_buffers(self.critic)
+        self._target_stats = _norm_buffers(self.actor_target) + _norm_buffers(self.critic_target)
+        self._actor_params = list(self.actor.parameters())
+        self._critic_weights = [m.weight for m in self.critic.modules() if isinstance(m, nn.Linear)]
+        self.n_updates = 0
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic action pi(s) in [-b, b].
+
+        Shapes: (n, obs_dim) -> (n, act_dim), or (obs_dim,) -> (act_dim,).
+
+        ``obs`` are normalised states. Uses running batch-norm statistics (eval mode).
+        """
+        x = torch.as_tensor(obs, dtype=torch.float32)
+        if x.ndim == 1:
+            return self.actor(x[None])[0].numpy()
+        return self.actor(x).numpy()
+
+    @torch.no_grad()
+    def td_target(
+        self, reward: torch.Tensor, next_obs: torch.Tensor, terminated: torch.Tensor
+    ) -> torch.Tensor:
+        """Eq. 4: ``y = r + gamma (1 - terminated) Q'(s', pi'(s'))``; (n,), (n, obs_dim), (n,).
+
+        Target networks in eval mode (running statistics). Truncated transitions carry
+        ``terminated = 0`` and so bootstrap.
+        """
+        q_next = self.critic_target(next_obs, self.actor_target(next_obs)).squeeze(-1)
+        return reward + self.cfg.gamma * (1.0 - terminated) * q_next
+
+    @torch.no_grad()
+    def soft_update_targets(self, tau: float) -> None:
+        """theta' <- theta' + tau (theta - theta') (fused), then copy the batch-norm statistics."""
+        torch._foreach_lerp_(self._target_params, self._online_params, tau)
+        torch._foreach_copy_(self._target_stats, self._online_stats)
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One gradient step of critic and actor plus the soft target update.
+
+        Returns ``critic_loss`` (MSE, without L2), ``actor_loss`` (-mean Q(s, pi(s))) and
+        ``q_mean`` (mean Q(s, a) of the batch before the step).
+        """
+        cfg = self.cfg
+        obs = torch.from_numpy(batch.obs)
+        action = torch.from_numpy(batch.action)
+        reward = torch.from_numpy(batch.reward)
+        next_obs = torch.from_numpy(batch.next_obs)
+        terminated = torch.from_numpy(batch.terminated)
+
+        y = self.td_target(reward, next_obs, terminated)  # Eq. 4
+
+        self.actor.train()
+        self.critic.train()
+
+        # Eq. 4: critic regression onto y.
+        q = self.critic(obs, action).squeeze(-1)
+        critic_loss = F.mse_loss(q, y)
+        loss = critic_loss
+        if cfg.critic_l2 > 0.0:
+            loss = loss + 0.5 * cfg.critic_l2 * sum(w.square().sum() for w in self._critic_weights)
+        self.critic_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.critic_opt.step()
+
+        # Eq. 5: deterministic policy gradient, ascend Q(s, pi(s)); only the actor gets gradients.
+        actor_loss = -self.critic(obs, self.actor(obs)).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward(inputs=self._actor_params)
+        self.actor_opt.step()
+
+        self.actor.eval()
+        self.critic.eval()
+
+        self.soft_update_targets(cfg.tau)
+        self.n_updates += 1
+        return {
+            "critic_loss": critic_loss.item(),
+            "actor_loss": actor_loss.item(),
+            "q_mean": q.detach().mean().item(),
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        """A deep-copied snapshot of networks, targets, optimisers and the update count.
+
+        Restoring it with :meth:`load_state_dict` makes all later updates bit-identical (the
+        update itself draws no random numbers).
+        """
+        return copy.deepcopy(
+            {
+                "actor": self.actor.state_dict(),
+                "critic": self.critic.state_dict(),
+                "actor_target": self.actor_target.state_dict(),
+                "critic_target": self.critic_target.state_dict(),
+                "actor_opt": self.actor_opt.state_dict(),
+                "critic_opt": self.critic_opt.state_dict(),
+                "n_updates": self.n_updates,
+                "config": asdict(self.cfg),
+            }
+        )
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        state = copy.deepcopy(state)  # optimisers would otherwise share tensors with `state`
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.n_updates = int(state["n_updates"])

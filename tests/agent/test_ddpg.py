@@ -1,0 +1,191 @@
+import ast
+import copy
+import pathlib
+
+import numpy as np
+import pytest
+import torch
+
+from mddpg.agent.ddpg import DDPG, DDPGConfig
+from mddpg.agent.networks import NetworkConfig
+from mddpg.agent.replay import Batch, ReplayBuffer
+
+
+def _buffer(n=500, seed=0):
+    rng = np.random.default_rng(seed)
+    buf = ReplayBuffer(capacity=1000)
+    buf.add(
+        rng.uniform(-1, 1, (n, 12)),
+        rng.uniform(-0.2, 0.2, (n, 6)),
+        rng.uniform(-1, 0, n),
+        rng.uniform(-1, 1, (n, 12)),
+        rng.random(n) < 0.1,
+    )
+    return buf
+
+
+def _batch(rewards, terminated, n_obs=12, n_act=6):
+    n = len(rewards)
+    rng = np.random.default_rng(1)
+    f = np.float32
+    return Batch(
+        obs=rng.uniform(-1, 1, (n, n_obs)).astype(f),
+        action=rng.uniform(-0.2, 0.2, (n, n_act)).astype(f),
+        reward=np.asarray(rewards, f),
+        next_obs=rng.uniform(-1, 1, (n, n_obs)).astype(f),
+        terminated=np.asarray(terminated, f),
+    )
+
+
+def test_defaults_are_table_one():
+    cfg = DDPGConfig()
+    assert (cfg.batch_size, cfg.actor_lr, cfg.critic_lr) == (64, 1e-3, 1e-2)
+    assert (cfg.tau, cfg.buffer_size, cfg.gamma, cfg.critic_l2) == (1e-3, 10_000, 0.95, 0.0)
+
+
+def test_terminated_does_not_bootstrap_truncated_does():
+    agent = DDPG()
+    with torch.no_grad():  # make Q'(s', .) == 2 for every input
+        agent.critic_target.out.weight.zero_()
+        agent.critic_target.out.bias.fill_(2.0)
+        agent.critic.out.weight.zero_()  # and Q(s, a) == 1 before the step
+        agent.critic.out.bias.fill_(1.0)
+    # row 0: ordinary, row 1: terminal (success), row 2: truncated by the step limit (stored as 0)
+    batch = _batch(rewards=[0.5, -1.0, 0.25], terminated=[0, 1, 0])
+    y = agent.td_target(
+        torch.from_numpy(batch.reward),
+        torch.from_numpy(batch.next_obs),
+        torch.from_numpy(batch.terminated),
+    )
+    torch.testing.assert_close(y, torch.tensor([0.5 + 0.95 * 2, -1.0, 0.25 + 0.95 * 2]))
+    losses = agent.update(batch)
+    # mean((1 - 2.4)^2, (1 + 1)^2, (1 - 2.15)^2) = (1.96 + 4 + 1.3225) / 3
+    assert losses["critic_loss"] == pytest.approx(7.2825 / 3, rel=1e-6)
+    assert losses["q_mean"] == pytest.approx(1.0)
+
+
+def test_soft_update_arithmetic():
+    agent = DDPG()
+    with torch.no_grad():
+        for p in agent._online_params:
+            p.fill_(4.0)
+        for p in agent._target_params:
+            p.fill_(2.0)
+    agent.soft_update_targets(0.25)
+    for p in [*agent.actor_target.parameters(), *agent.critic_target.parameters()]:
+        assert torch.all(p == 2.5)  # 2 + 0.25 * (4 - 2)
+    for p in agent.actor.parameters():
+        assert torch.all(p == 4.0)
+
+
+def test_target_batch_norm_statistics_follow_online():
+    agent = DDPG()
+    buf, rng = _buffer(), np.random.default_rng(0)
+    bn_t = agent.critic_target.state_branch[1]
+    assert torch.all(bn_t.running_mean == 0)
+    for _ in range(3):
+        agent.update(buf.sample(64, rng))
+    for online, target in [(agent.actor, agent.actor_target), (agent.critic, agent.critic_target)]:
+        on = {k: v for k, v in online.state_dict().items() if "running" in k or "batches" in k}
+        tg = target.state_dict()
+        assert len(on) > 0
+        for k, v in on.items():
+            assert torch.equal(v, tg[k]), k
+    assert bn_t.running_mean.abs().sum() > 0
+    assert int(bn_t.num_batches_tracked) == 6  # critic pass + actor-loss pass per update
+    # weights move only by tau, unlike the copied statistics
+    w, w_t = agent.actor.out.weight, agent.actor_target.out.weight
+    assert not torch.equal(w, w_t)
+
+
+def test_modes_after_update_and_act_shapes():
+    agent = DDPG()
+    agent.update(_buffer().sample(64, np.random.default_rng(0)))
+    assert not agent.actor.training and not agent.critic.training
+    assert not agent.actor_target.training and not agent.critic_target.training
+    obs = np.random.default_rng(2).uniform(-1, 1, (4, 12)).astype(np.float32)
+    batch_act = agent.act(obs)
+    assert batch_act.shape == (4, 6) and np.abs(batch_act).max() <= 0.2
+    # eval mode: each row is independent of the others in the batch
+    np.testing.assert_allclose(agent.act(obs[1]), batch_act[1], rtol=1e-6, atol=1e-7)
+
+
+def test_actor_loss_leaves_critic_gradients_alone():
+    agent = DDPG()
+    batch = _buffer().sample(64, np.random.default_rng(0))
+    ref = copy.deepcopy(agent)
+    y = ref.td_target(
+        *(torch.from_numpy(x) for x in (batch.reward, batch.next_obs, batch.terminated))
+    )
+    ref.critic.train()
+    q = ref.critic(torch.from_numpy(batch.obs), torch.from_numpy(batch.action)).squeeze(-1)
+    torch.nn.functional.mse_loss(q, y).backward()
+    agent.update(batch)
+    # the critic's grads are exactly those of its own loss (nothing added by the actor loss)
+    for p, p_ref in zip(agent.critic.parameters(), ref.critic.parameters(), strict=True):
+        torch.testing.assert_close(p.grad, p_ref.grad, rtol=0, atol=0)
+
+
+def test_critic_l2_changes_the_step():
+    buf = _buffer()
+    a, b = DDPG(), DDPG(DDPGConfig(critic_l2=1e-2))
+    batch = buf.sample(64, np.random.default_rng(0))
+    la, lb = a.update(batch), b.update(batch)
+    assert la["critic_loss"] == pytest.approx(lb["critic_loss"])  # reported loss excludes L2
+    assert not torch.equal(a.critic.out.weight, b.critic.out.weight)
+
+
+def test_state_dict_round_trip_is_bit_identical():
+    buf = _buffer()
+    batches = [buf.sample(64, np.random.default_rng(i)) for i in range(8)]
+    a = DDPG(seed=0)
+    for bt in batches[:4]:
+        a.update(bt)
+    snap = a.state_dict()
+    losses_a = [a.update(bt) for bt in batches[4:]]
+    b = DDPG(seed=123)  # different initial weights, overwritten by the snapshot
+    b.load_state_dict(snap)
+    assert b.n_updates == 4
+    losses_b = [b.update(bt) for bt in batches[4:]]
+    assert losses_a == losses_b
+    for x, y in zip(
+        a.state_dict()["critic_target"].values(),
+        b.state_dict()["critic_target"].values(),
+        strict=True,
+    ):
+        assert torch.equal(x, y)
+    assert torch.equal(a.actor.out.weight, b.actor.out.weight)
+
+
+def test_seed_controls_init_and_leaves_global_rng():
+    torch.manual_seed(5)
+    before = torch.rand(1)
+    torch.manual_seed(5)
+    a, b, c = DDPG(seed=1), DDPG(seed=1), DDPG(seed=2)
+    assert torch.equal(torch.rand(1), before)
+    assert torch.equal(a.actor.body[0][0].weight, b.actor.body[0][0].weight)
+    assert not torch.equal(a.actor.body[0][0].weight, c.actor.body[0][0].weight)
+
+
+def test_small_config_works():
+    cfg = DDPGConfig(net=NetworkConfig(obs_dim=3, act_dim=2, actor_hidden=(8,), critic_hidden=(4,)))
+    agent = DDPG(cfg)
+    assert agent.act(np.zeros(3, np.float32)).shape == (2,)
+    agent.update(_batch([0.0, 1.0], [0, 0], n_obs=3, n_act=2))
+
+
+def test_agent_imports_no_env_code():
+    root = pathlib.Path(__file__).parents[2] / "mddpg" / "agent"
+    for path in root.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom | ast.Import):
+                names = (
+                    [node.module or ""]
+                    if isinstance(node, ast.ImportFrom)
+                    else [a.name for a in node.names]
+                )
+                for name in names:
+                    assert not name.startswith(("mddpg.envs", "mddpg.control", "mddpg.rewards")), (
+                        path,
+                        name,
+                    )
