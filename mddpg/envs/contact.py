@@ -129,6 +129,8 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
     inv = 1.0 / B.maximum(r1, _TINY)
     n1x, n1y = gx * inv, gy * inv
     d1 = B.where(s1 > 0.0, B.where(s1 < g.L, B.maximum(r1 - R, 0.0), 0.0), 0.0)
+    # a peg standing on the top face is not in its hole: no rim contact on its side
+    d1 = B.where(B.where(inside, top, False), 0.0, d1)
     # ---- line contact on one side: keep the larger penetration only
     same = n1x * n2x + n1y * n2y > 0.0
     keep1 = d1 >= d2
@@ -163,18 +165,20 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
 
 
 def contact_batch(g, rot9, pose, vu_motion):
-    """Numpy path. ``pose`` (N, 6); ``rot9`` 9 arrays (N,); ``vu_motion`` (N, 3) translation.
+    """Numpy path. ``pose`` (N, 6); ``rot9`` 9 arrays (N,); ``vu_motion`` (N, 3) translation;
+    ``g`` per-peg arrays of shape (K, 1) (pegs along the first axis, so the sum over pegs is a
+    sum of contiguous rows).
 
-    Returns ``F`` (N, 3), ``M`` (N, 3) and per-peg depth (N, K).
+    Returns ``[F, M]`` (N, 6) and per-peg depth (N, K).
     """
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = (x[:, None] for x in rot9)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot9
     qx, qy, h = g.qx, g.qy, g.h
     lx = r00 * qx + r01 * qy - r02 * h
     ly = r10 * qx + r11 * qy - r12 * h
     lz = r20 * qx + r21 * qy - r22 * h
-    vu = vu_motion[:, 0:1] * r02 + vu_motion[:, 1:2] * r12 + vu_motion[:, 2:3] * r22
-    out = peg_contact(
-        NUMPY, g, lx, ly, lz, pose[:, 0:1], pose[:, 1:2], pose[:, 2:3], r02, r12, r22, vu
-    )
-    fm = np.stack([o.sum(axis=1) for o in out[:6]], axis=1)
-    return fm, out[6]
+    vu = vu_motion[:, 0] * r02 + vu_motion[:, 1] * r12 + vu_motion[:, 2] * r22
+    out = peg_contact(NUMPY, g, lx, ly, lz, pose[:, 0], pose[:, 1], pose[:, 2], r02, r12, r22, vu)
+    fm = np.empty((pose.shape[0], 6))
+    for i in range(6):  # six output channels (not pegs): each a sum over the peg rows
+        fm[:, i] = out[i].sum(axis=0)
+    return fm, out[6].T

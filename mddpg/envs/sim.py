@@ -90,7 +90,8 @@ RewardFn = Callable[[StepData], np.ndarray]
 
 @dataclass(frozen=True)
 class Geometry:
-    """Per-peg constants for both backends, built from a :class:`TaskConfig`."""
+    """Per-peg constants for both backends, built from a :class:`TaskConfig`: ``batch`` holds
+    arrays of shape (K, 1), ``pegs`` one float namespace per peg."""
 
     batch: PegGeometry
     pegs: tuple[PegGeometry, ...]
@@ -121,7 +122,7 @@ class Geometry:
                 )
             )
         keys = vars(pegs[0]).keys()
-        batch = PegGeometry(**{k: np.array([vars(p)[k] for p in pegs]) for k in keys})
+        batch = PegGeometry(**{k: np.array([[vars(p)[k]] for p in pegs]) for k in keys})
         return cls(batch=batch, pegs=tuple(pegs))
 
 
@@ -296,7 +297,7 @@ class BatchedPegInHole:
         self, action: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         t = self.task
-        a = np.clip(np.asarray(action, dtype=float), self.action_map.low, self.action_map.high)
+        a = np.minimum(np.maximum(action, self.action_map.low), self.action_map.high)
         executed, expert = self.action_map.map(a, self.fm)
         if self._use_act:
             executed = executed + self.rng.standard_normal(executed.shape) * self._act_std
@@ -305,8 +306,9 @@ class BatchedPegInHole:
         fm, depths = contact_batch(self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3])
         self.fm = self._measure(fm)
         self.steps = self.steps + 1
-        self.f_max = np.abs(self.fm[:, :3]).max(axis=1)
-        self.m_max = np.abs(self.fm[:, 3:]).max(axis=1)
+        afm = np.abs(self.fm)
+        self.f_max = np.maximum(np.maximum(afm[:, 0], afm[:, 1]), afm[:, 2])
+        self.m_max = np.maximum(np.maximum(afm[:, 3], afm[:, 4]), afm[:, 5])
         depth = depths.min(axis=1)
         over_f = self.f_max > t.max_force
         over_m = self.m_max > t.max_moment
