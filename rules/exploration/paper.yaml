@@ -8,7 +8,8 @@ action_noise:                # OU noise in action space (Section IV-A), on the p
   sigma_min: 0.01            # exploration bounds: sigma stays in [sigma_min, sigma_max]; our choice
   sigma_max: 0.4             # our choice (2 b)
   b_sigma: 0.005             # B_sigma of Eq. 13, step of sigma per env step; our choice
-  b_mu: 0.05                 # B_mu of Eq. 14, bound of the dz mean shift; our choice
+  b_mu: 0.05                 # B_mu of Eq. 14, bound of the dz mean shift; our choice. mu is an
+                             # immediate offset of the OU noise (mddpg/exploration/ou.py)
   sigma_rule: centred        # Eq. 13 reading: 'centred' (sigmoid - 0.5, the prose) or 'as_written'
 param_noise:                 # parameter-space noise (Section IV-B), on the actor's weights
   sigma_init: 0.15           # authors' code, simulation (0.2 on the robot)
@@ -16,6 +17,7 @@ param_noise:                 # parameter-space noise (Section IV-B), on the acto
   sigma_max: 1.0             # our choice
   factor: 1.01               # Eq. 17
   target_distance: 0.05      # delta for plain adaptive parameter noise (no feedback); our choice
-  update_rate: 0.1           # theta ("vartheta") of Eq. 19; our choice
+  update_rate: 0.02          # theta ("vartheta") of Eq. 19; our choice: scores r_m (Eq. 16) of
+                             # episodes differ by ~1-5, so delta ~0.01-0.1, where d_p lives (<= 2 b)
   epsilon: 0.01              # epsilon of Eq. 19; our choice
   delta_rule: prose          # Eqs. 17/19 reading: 'prose' (better than average -> less noise) or 'as_written'

@@ -1,0 +1,122 @@
+"""Parameter-space noise (Section IV-B, Eqs. 15 and 18) and the plain adaptive sigma rule.
+
+The perturbed actor is a copy of the online actor whose weights get N(0, sigma^2) added
+(Eq. 15). Normalisation layers (batch norm here) are copied unperturbed, their running statistics
+included, as in OpenAI baselines. Both actors are evaluated in eval mode (running statistics).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from mddpg.exploration.bounds import ParamNoiseBounds
+
+_NORM_TYPES = (nn.modules.batchnorm._BatchNorm, nn.LayerNorm, nn.GroupNorm)
+
+
+def _perturbable(module: nn.Module) -> list[torch.Tensor]:
+    """Parameters of all non-normalisation layers (weights and biases of Linear layers etc.)."""
+    return [
+        p
+        for m in module.modules()
+        if not isinstance(m, _NORM_TYPES)
+        for p in m.parameters(recurse=False)
+    ]
+
+
+class PerturbedActor:
+    """A perturbed copy ``pi_tilde`` of ``actor`` (Eq. 15) and its distance to it (Eq. 18).
+
+    Args:
+        actor: the online actor, ``(n, obs_dim) -> (n, act_dim)``; read, never modified.
+        generator: torch generator for the weight noise.
+    """
+
+    def __init__(self, actor: nn.Module, generator: torch.Generator) -> None:
+        self.actor = actor
+        self.perturbed = copy.deepcopy(actor).requires_grad_(False).eval()
+        self.generator = generator
+        self._params = _perturbable(self.perturbed)
+
+    @torch.no_grad()
+    def perturb(self, sigma: float) -> None:
+        """pi_tilde <- pi with theta + N(0, sigma^2 I) on all non-normalisation parameters."""
+        self.perturbed.load_state_dict(self.actor.state_dict())
+        for p in self._params:
+            p.add_(torch.randn(p.shape, generator=self.generator), alpha=sigma)
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """pi_tilde(s): (obs_dim,) -> (act_dim,) or (n, obs_dim) -> (n, act_dim)."""
+        x = torch.as_tensor(obs, dtype=torch.float32)
+        if x.ndim == 1:
+            return self.perturbed(x[None])[0].numpy()
+        return self.perturbed(x).numpy()
+
+    @torch.inference_mode()
+    def distance(self, obs: np.ndarray) -> float:
+        """d_p of Eq. 18: sqrt(mean over batch and action dims of (pi(s) - pi_tilde(s))^2).
+
+        ``obs``: (n, obs_dim) normalised states, e.g. a replay mini-batch. Both actors in eval mode.
+        """
+        x = torch.as_tensor(obs, dtype=torch.float32)
+        was_training = self.actor.training
+        self.actor.eval()
+        try:
+            diff = self.actor(x) - self.perturbed(x)
+        finally:
+            self.actor.train(was_training)
+        return math.sqrt(diff.square().mean().item())
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "perturbed": copy.deepcopy(self.perturbed.state_dict()),
+            "generator": self.generator.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.perturbed.load_state_dict(state["perturbed"])
+        self.generator.set_state(state["generator"])
+
+
+def adapt_sigma(sigma: float, distance: float, threshold: float, factor: float = 1.01) -> float:
+    """Eq. 17 / OpenAI baselines: sigma*factor if distance < threshold else sigma/factor."""
+    return sigma * factor if distance < threshold else sigma / factor
+
+
+class AdaptiveParamSigma:
+    """Plain adaptive parameter noise: drive d_p toward a fixed ``target_distance``.
+
+    ``threshold(...)`` gives the distance to compare d_p with, ``update(d_p, threshold)`` applies
+    Eq. 17 and clips sigma to [sigma_min, sigma_max].
+    """
+
+    def __init__(self, bounds: ParamNoiseBounds) -> None:
+        self.bounds = bounds
+        self.sigma = bounds.sigma_init
+
+    def threshold(self, episode_rewards: np.ndarray, success_bonus: float) -> float:
+        return self.bounds.target_distance
+
+    def update(self, distance: float, threshold: float) -> None:
+        b = self.bounds
+        self.sigma = float(
+            np.clip(
+                adapt_sigma(self.sigma, distance, threshold, b.factor), b.sigma_min, b.sigma_max
+            )
+        )
+
+    def stats(self) -> dict[str, float]:
+        return {"param_sigma": self.sigma, "delta": self.bounds.target_distance}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"sigma": self.sigma}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.sigma = float(state["sigma"])
