@@ -1,6 +1,7 @@
 """Steps per second of the simulator: one environment, batches of 64 and 4096, and the slow
 sampled reference (contact circles sampled at 20000 points, as the authors' code does), all in
-this run.  Run: ``/work/venv/bin/python bench/env.py``."""
+this run.  Run: ``/work/venv/bin/python bench/env.py``; ``--p-controller`` instead prints the P
+controller's success rate and mean steps over 200 episodes for every task and start."""
 
 from __future__ import annotations
 
@@ -64,7 +65,34 @@ def bench_reference(n: int = 20) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def p_controller_table(n: int = 200) -> None:
+    """P controller alone (zero revision), paper_sim gains, n episodes per task and start."""
+    from mddpg.envs import REASONS
+
+    for name in ("dual_peg", "dual_peg_authors", "single_peg", "triple_peg", "quad_peg"):
+        for start in ("random", "robustness"):
+            t = load_task(name)
+            sim = BatchedPegInHole(t, PForceController(), n, seed=0)
+            sim.reset(mode=start)
+            done = np.zeros(n, bool)
+            reason, steps = np.zeros(n, int), np.zeros(n, int)
+            for _ in range(t.k_max):
+                _, _, term, trunc, info = sim.step(np.zeros((n, 6)))
+                new = (term | trunc) & ~done
+                reason[new], steps[new] = info["reason"][new], info["steps"][new]
+                done |= term | trunc
+            ok = reason == 1
+            counts = {REASONS[i]: int((reason == i).sum()) for i in range(1, 5)}
+            mean = f"{steps[ok].mean():.1f}" if ok.any() else "-"
+            print(
+                f"{name:17s} {start:10s} success {ok.mean():6.1%}  mean steps {mean:>5s}  {counts}"
+            )
+
+
 def main() -> None:
+    if "--p-controller" in sys.argv:
+        p_controller_table()
+        return
     ref = bench_reference()
     one = bench_single()
     print(f"sampled reference (20000 points per circle): {ref * 1e3:8.3f} ms/step")
