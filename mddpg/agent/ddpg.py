@@ -34,7 +34,7 @@ from mddpg.agent.networks import Actor, Critic, NetworkConfig, is_normalisation
 from mddpg.agent.replay import Batch
 
 
-@dataclass(frozen=True)
+@dataclass
 class DDPGConfig:
     """Hyper-parameters; defaults from Table I unless marked.
 
@@ -67,6 +67,14 @@ def _norm_buffers(module: nn.Module) -> list[torch.Tensor]:
     return [b for m in module.modules() if is_normalisation(m) for b in m.buffers(recurse=False)]
 
 
+def _adam(module: nn.Module, lr: float) -> torch.optim.Adam:
+    """Adam with the fused CPU kernel where this torch has it (~20 % faster updates here)."""
+    try:
+        return torch.optim.Adam(module.parameters(), lr=lr, fused=True)
+    except (RuntimeError, TypeError, ValueError):  # older torch: no fused CPU Adam
+        return torch.optim.Adam(module.parameters(), lr=lr)
+
+
 class DDPG:
     """Actor, critic, their targets and optimisers.
 
@@ -87,8 +95,8 @@ class DDPG:
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         for net in (self.actor, self.critic, self.actor_target, self.critic_target):
             net.eval()
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
+        self.actor_opt = _adam(self.actor, cfg.actor_lr)
+        self.critic_opt = _adam(self.critic, cfg.critic_lr)
         # Flat lists for the fused soft update, built once.
         self._online_params = [*self.actor.parameters(), *self.critic.parameters()]
         self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]

@@ -15,14 +15,13 @@ before acting.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import torch
 from torch import nn
 
 
-@dataclass(frozen=True)
+@dataclass
 class NetworkConfig:
     """Sizes of the actor and the critic.
 
@@ -41,10 +40,10 @@ class NetworkConfig:
     obs_dim: int = 12
     act_dim: int = 6
     action_bound: float = 0.2
-    actor_hidden: Sequence[int] = (64, 64)
+    actor_hidden: tuple[int, ...] = (64, 64)
     critic_state_width: int = 64
     critic_action_width: int = 64
-    critic_hidden: Sequence[int] = (64,)
+    critic_hidden: tuple[int, ...] = (64,)
     batch_norm: bool = True
     final_init: float = 3e-3
 

@@ -189,3 +189,13 @@ def test_agent_imports_no_env_code():
                         path,
                         name,
                     )
+
+
+def test_config_works_as_omegaconf_structured_config():
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.structured(DDPGConfig)
+    cfg.merge_with_dotlist(["net.actor_hidden=[16,8]", "critic_lr=0.005"])
+    agent = DDPG(OmegaConf.to_object(cfg))
+    assert [m[0].out_features for m in agent.actor.body] == [16, 8]
+    assert agent.critic_opt.param_groups[0]["lr"] == 0.005
