@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EDGE = 1e30  # slope used for a vertical edge; (x - b) * EDGE is +-huge except at x == b
+EDGE = math.inf  # slope of a vertical edge; (x - b) * EDGE is +-inf, and taken as 0 at x == b
 
 
 @dataclass(frozen=True)
@@ -70,14 +70,15 @@ class Trapezoid:
     def __call__(self, x: np.ndarray | float) -> np.ndarray:
         """Membership degree in [0, 1] of ``x`` (any shape)."""
         x = np.asarray(x, dtype=float)
-        rise = np.clip((x - self.b_finite) * self.rise_slope + 1.0, 0.0, 1.0)
-        fall = np.clip((self.c_finite - x) * self.fall_slope + 1.0, 0.0, 1.0)
+        rise = np.clip(_scaled(x - self.b_finite, self.rise_slope) + 1.0, 0.0, 1.0)
+        fall = np.clip(_scaled(self.c_finite - x, self.fall_slope) + 1.0, 0.0, 1.0)
         return np.minimum(rise, fall)
 
     def scalar(self, x: float) -> float:
         """Membership degree of one Python float (fast path, no numpy)."""
-        rise = (x - self.b_finite) * self.rise_slope + 1.0
-        fall = (self.c_finite - x) * self.fall_slope + 1.0
+        b, c = self.b_finite, self.c_finite
+        rise = ((x - b) * self.rise_slope if x != b else 0.0) + 1.0
+        fall = ((c - x) * self.fall_slope if x != c else 0.0) + 1.0
         m = rise if rise < fall else fall
         return 0.0 if m <= 0.0 else (1.0 if m >= 1.0 else m)
 
@@ -90,6 +91,15 @@ class Trapezoid:
         if self.kind == "right_shoulder":
             return f"right shoulder (0 up to {self.a:g}, 1 from {self.b:g})"
         return f"trapezoid [{self.a:g}, {self.b:g}, {self.c:g}, {self.d:g}]"
+
+
+def _scaled(diff: np.ndarray, slope: float) -> np.ndarray:
+    """``diff * slope``, with 0 where ``diff == 0`` (so a vertical edge is 1 at its foot)."""
+    with np.errstate(invalid="ignore"):
+        out = diff * slope
+    if math.isinf(slope):
+        out = np.where(diff == 0.0, 0.0, out)
+    return out
 
 
 def _slope(lo: float, hi: float) -> float:
@@ -156,14 +166,22 @@ class TermBank:
         self._plateau = any(
             t.b_finite < t.c_finite and t.rise_slope > 0 and t.fall_slope > 0 for t in terms
         )
+        self._edges = bool(np.isinf(self.s_rise).any() or np.isinf(self.s_fall).any())
         self._scalar = tuple((t.b_finite, t.c_finite, t.rise_slope, t.fall_slope) for t in terms)
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Memberships ``(T, n)`` of ``x`` with shape ``(n,)``."""
         rise = x - self.b
-        rise *= self.s_rise
         fall = self.c - x
-        fall *= self.s_fall
+        if self._edges:  # inf * 0 at the foot of a vertical edge: take it as 0
+            with np.errstate(invalid="ignore"):
+                rise *= self.s_rise
+                fall *= self.s_fall
+            np.copyto(rise, 0.0, where=np.isnan(rise))
+            np.copyto(fall, 0.0, where=np.isnan(fall))
+        else:
+            rise *= self.s_rise
+            fall *= self.s_fall
         np.minimum(rise, fall, out=rise)
         rise += 1.0
         np.maximum(rise, 0.0, out=rise)
@@ -179,8 +197,8 @@ class TermBank:
         """``(term index, membership)`` of the terms with a membership above 0 at one float."""
         out = []
         for i, (b, c, sr, sf) in enumerate(self._scalar):
-            r = (x - b) * sr
-            f = (c - x) * sf
+            r = (x - b) * sr if x != b else 0.0
+            f = (c - x) * sf if x != c else 0.0
             m = (r if r < f else f) + 1.0
             if m > 0.0:
                 out.append((i, m if m < 1.0 else 1.0))

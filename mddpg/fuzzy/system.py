@@ -159,6 +159,21 @@ class RuleSet:
         return self.no_rule_fires
 
 
+def _one_value_shape(inputs: Mapping[str, object], names: tuple[str, ...]) -> tuple | None:
+    """The output shape if every input is a single number (a float or a size-1 array)."""
+    shape: tuple = ()
+    for n in names:
+        x = inputs[n]
+        if isinstance(x, float) or (isinstance(x, int) and not isinstance(x, bool)):
+            continue
+        if isinstance(x, np.ndarray) and x.size == 1 and x.dtype.kind in "fiu":
+            if x.ndim > len(shape):
+                shape = x.shape
+            continue
+        return None
+    return shape
+
+
 @dataclass(frozen=True)
 class RuleSystem:
     """A cascade of rule sets, evaluated in dependency order.
@@ -197,12 +212,10 @@ class RuleSystem:
     def evaluate_all(self, inputs: Mapping[str, object]) -> dict[str, np.ndarray]:
         """Every set's output, keyed by set name, each of the broadcast shape of the inputs."""
         self._check_names(inputs)
-        if all(
-            isinstance(inputs[n], (float, int)) and not isinstance(inputs[n], bool)
-            for n in self.inputs
-        ):
+        scalar_shape = _one_value_shape(inputs, self.inputs)
+        if scalar_shape is not None:  # one value: the pure-Python path
             values = self._evaluate_scalar({n: float(inputs[n]) for n in self.inputs})  # type: ignore[arg-type]
-            return {k: np.asarray(v) for k, v in values.items()}
+            return {k: np.full(scalar_shape, v) for k, v in values.items()}
         arrays = np.broadcast_arrays(*(np.asarray(inputs[n], dtype=float) for n in self.inputs))
         shape = arrays[0].shape
         flat = {n: self._prepare(n, a.ravel()) for n, a in zip(self.inputs, arrays, strict=True)}

@@ -180,11 +180,13 @@ def sampled_reference(t, pose, n=20000):
     )
 )
 def test_closed_form_agrees_with_sampled_reference(dual, q):
-    """Tolerance: 0.05 N + 0.1 % on forces, 0.005 Nm + 0.1 % on moments (sampling at 20000
-    points and the closed form's first-order treatment of the tilt)."""
+    """Tolerance, on the vectors: |dF| <= 0.05 N + 0.2 % |F| and |dM| <= 0.005 Nm + 0.2 % |M|
+    (sampling at 20000 points, and the closed form's first-order treatment of the tilt, which
+    turns the contact normal by up to ~1e-3 rad at 0.2 deg)."""
     t, g = dual
     p = [q[0], q[1], t.nominal_pose(q[2])[2], q[3], q[4], q[5]]
     ref = sampled_reference(t, p)
     fm, _ = forces_batch(g, np.array([p]))
-    np.testing.assert_allclose(fm[0, :3], ref[:3], rtol=1e-3, atol=0.05)
-    np.testing.assert_allclose(fm[0, 3:], ref[3:], rtol=1e-3, atol=5e-3)
+    ref = np.asarray(ref)
+    assert np.linalg.norm(fm[0, :3] - ref[:3]) <= 0.05 + 2e-3 * np.linalg.norm(ref[:3])
+    assert np.linalg.norm(fm[0, 3:] - ref[3:]) <= 5e-3 + 2e-3 * np.linalg.norm(ref[3:])

@@ -188,12 +188,6 @@ def test_random_trapezoids_plateau_and_outside(pts: list[float], x: float) -> No
         assert m == pytest.approx((d - x) / (d - c), abs=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="membership.py EDGE=1e30: a vertical edge at b == 0 gives (x - b) * 1e30 + 1 > 0 for "
-    "|x| < 1e-30 left of it, so triangle(0, 0, 10)(-1e-31) is 0.9 instead of 0 (the docstring "
-    "promises 0 left of a vertical edge; pyfuzzylite gives 0)",
-)
 def test_vertical_edge_at_zero_is_zero_just_left_of_it() -> None:
     shape = triangle(0, 0, 10)
     assert shape.scalar(-1e-31) == 0.0
@@ -248,3 +242,19 @@ def test_even_terms_partition_of_unity(n: int, lo: float, width: float, shoulder
     np.testing.assert_allclose(total, 1.0, atol=1e-9)
     for t, peak in zip(terms.values(), np.linspace(lo, hi, n), strict=True):
         assert t.scalar(float(peak)) == 1.0
+
+
+def test_vertical_edges_are_exact_in_every_path() -> None:
+    from mddpg.fuzzy.membership import TermBank
+
+    left, right = triangle(0, 0, 10), triangle(-10, 0, 0)
+    xs = np.array([-1e-300, -1e-31, 0.0, 1e-31, 5.0, -5.0])
+    bank = TermBank([left, right])
+    got = bank.evaluate(xs)
+    np.testing.assert_allclose(got[0], [0, 0, 1, 1, 0.5, 0], atol=1e-15)
+    np.testing.assert_allclose(got[1], [1, 1, 1, 0, 0, 0.5], atol=1e-15)
+    for k, shape in enumerate((left, right)):
+        np.testing.assert_allclose(shape(xs), got[k], atol=1e-15)
+        assert [shape.scalar(float(x)) for x in xs] == pytest.approx(got[k].tolist(), abs=1e-15)
+        active = dict(bank.active(0.0))
+        assert active == {0: 1.0, 1: 1.0}
