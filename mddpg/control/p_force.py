@@ -78,8 +78,13 @@ def _num(v: Any, path: str, src: str, positive: bool = False) -> float:
     return float(v)
 
 
-def load_controller(table: str | Path | Mapping[str, Any] | ControllerTable) -> ControllerTable:
-    """Load ``rules/controller/<name>.yaml`` (a name), a YAML path, or a mapping."""
+def load_controller(
+    table: str | Path | Mapping[str, Any] | ControllerTable, source: str | None = None
+) -> ControllerTable:
+    """Load ``rules/controller/<name>.yaml`` (a name), a YAML path, or a mapping.
+
+    ``source`` labels a mapping in error messages (e.g. the file Hydra composed it from).
+    """
     if isinstance(table, ControllerTable):
         return table
     if isinstance(table, Mapping):
@@ -90,7 +95,8 @@ def load_controller(table: str | Path | Mapping[str, Any] | ControllerTable) -> 
                 table = OmegaConf.to_container(table, resolve=True)
         except ImportError:  # pragma: no cover
             pass
-        raw, src, name = dict(table), "<mapping>", str(table.get("name", "<mapping>"))
+        src = source or "<mapping>"
+        raw, name = dict(table), str(table.get("name", source or "<mapping>"))
         raw.pop("name", None)
     else:
         path = Path(table)

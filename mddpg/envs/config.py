@@ -263,8 +263,12 @@ def _set_path(raw: dict, dotted: str, value: Any, ctx: _Ctx) -> None:
     node[parts[-1]] = value
 
 
-def load_task(task: str | Path | Mapping[str, Any] | TaskConfig, **overrides: Any) -> TaskConfig:
+def load_task(
+    task: str | Path | Mapping[str, Any] | TaskConfig, source: str | None = None, **overrides: Any
+) -> TaskConfig:
     """Load a task by name (``conf/task/<name>.yaml``), path or mapping.
+
+    ``source`` labels a mapping in error messages (e.g. the file Hydra composed it from).
 
     ``overrides`` are dotted key paths with ``__`` or ``.`` separators, e.g.
     ``load_task("dual_peg", **{"start.mode": "robustness"})``; they are validated like the file.
@@ -274,7 +278,8 @@ def load_task(task: str | Path | Mapping[str, Any] | TaskConfig, **overrides: An
     if isinstance(task, TaskConfig):
         raise TaskConfigError("overrides need a task name, path or mapping, not a TaskConfig")
     if isinstance(task, Mapping):
-        raw, name, source = _to_plain(task), str(task.get("name", "<mapping>")), "<mapping>"
+        raw, name = _to_plain(task), str(task.get("name", "<mapping>"))
+        source = source or "<mapping>"
     else:
         path = Path(task)
         if path.suffix not in (".yaml", ".yml"):

@@ -1,0 +1,17 @@
+# mddpg-eval: test a trained run against the P controller alone on the same start poses.
+#   mddpg-eval run=outputs/train/<run folder>                    # 50 random starts (the paper)
+#   mddpg-eval run=outputs/train/<run folder> start=robustness   # the robustness test
+# Results go to <run folder>/eval/<start>_<time>/: eval_<start>_episodes.csv, _summary.csv/.txt,
+# _forces.png.
+run: null
+episodes: 50
+start: random            # random | robustness
+seed: 12345
+
+hydra:
+  searchpath:
+    - file://${mddpg_root:}
+  job:
+    chdir: false
+  run:
+    dir: ${run}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}

@@ -1,0 +1,4 @@
+# OU noise in action space with fixed sigma (the usual DDPG exploration).
+# Numbers (bounds, rates, the readings of Eqs. 13 and 17/19) come from exploration_rules,
+# rules/exploration/<name>.yaml (select with rules/exploration@exploration_rules=<name>).
+kind: ou

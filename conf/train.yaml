@@ -1,0 +1,62 @@
+# mddpg-train: train MDDPG (Sections II-IV) and compare it with the P controller alone.
+#   mddpg-train                                        # dual peg, fuzzy reward, feedback, 1000 episodes
+#   mddpg-train task=single_peg reward=time exploration=ou seed=3 train.episodes=300
+#   mddpg-train train.updates_every=1 train.updates=50 # the robot's schedule: 50 updates per episode
+#   mddpg-train rules/reward@reward_rules=authors_code rules/controller@controller=authors_code
+#   mddpg-train -m seed=0,1,2,3,4                      # a sweep (multirun)
+#   mddpg-train resume=outputs/train/<run folder> train.episodes=2000
+defaults:
+  - task: dual_peg
+  - reward: fuzzy
+  - exploration: feedback
+  - /rules/reward@reward_rules: paper
+  - /rules/controller@controller: paper_sim
+  - /rules/exploration@exploration_rules: paper
+  - _self_
+
+seed: 0
+resume: null                 # a run folder to continue (its checkpoint.pt)
+
+agent:                       # Table I and Section II-C
+  actor_hidden: [64, 64]
+  critic_state_width: 64     # first-layer branch for the state
+  critic_action_width: 64    # first-layer branch for the action
+  critic_hidden: [64]
+  batch_norm: true
+  batch_size: 64
+  actor_lr: 1.0e-3
+  critic_lr: 1.0e-2
+  tau: 1.0e-3
+  gamma: 0.95
+  critic_l2: 0.0             # the authors' code uses 1e-2
+  replay_size: 10000
+
+train:
+  episodes: 1000
+  updates_every: 10          # episodes between training rounds (Section V-B)
+  updates: 50                # gradient updates per round
+  warmup: 64                 # transitions in replay before the first update (>= batch size)
+  checkpoint_every: 100      # episodes; a checkpoint is also written at the end
+  progress: true             # progress bar on stderr
+  tensorboard: true          # TensorBoard logs when tensorboard is installed
+  threads: 1                 # torch threads (small networks: 1 is fastest)
+
+eval:
+  episodes: 50               # the paper's test runs
+  start: random              # random | robustness
+  seed: 12345                # start poses and noise of the final comparison
+
+hydra:
+  searchpath:
+    - file://${mddpg_root:}
+  job:
+    chdir: false
+  run:
+    dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S-%f}
+  sweep:
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S-%f}
+    subdir: ${hydra.job.num}
+  job_logging:
+    handlers:
+      file:
+        filename: ${hydra.runtime.output_dir}/train.log
