@@ -14,6 +14,9 @@ Order of one run (the paper's simulation schedule, Section V-B)::
         metrics.csv row, TensorBoard scalars, checkpoint every `train.checkpoint_every`
     deterministic evaluation: trained policy vs the P controller alone on the same start poses
 
+``metrics.csv`` has one row per episode; ``critic_loss``/``actor_loss`` are the means over the
+updates that followed that episode (NaN where none did).
+
 Files in the run folder: ``metrics.csv``, ``checkpoint.pt``, ``config_summary.txt``,
 ``eval_*`` (episodes, summary, force traces), ``tb/`` (TensorBoard), Hydra's ``.hydra/``.
 """
@@ -294,9 +297,9 @@ class MetricsWriter:
             ep = int(row["episode"])
             for k in METRIC_COLUMNS[1:]:
                 v = row.get(k)
-                if isinstance(v, (int, float, bool, np.floating)) and k != "wall_time":
-                    if not (isinstance(v, float) and math.isnan(v)):
-                        self.tb.add_scalar(f"train/{k}", float(v), ep)
+                numeric = isinstance(v, (int, float, bool, np.floating)) and k != "wall_time"
+                if numeric and not math.isnan(float(v)):
+                    self.tb.add_scalar(f"train/{k}", float(v), ep)
 
     def close(self) -> None:
         self.fh.close()
@@ -383,7 +386,6 @@ def train(
     metrics = MetricsWriter(out_dir / METRICS, tb_dir, start if resume_state is not None else None)
     wants_feedback = parts.explorer.noise_rule is not None
     recent = deque(maxlen=100)
-    losses: dict[str, float] = {}
     from tqdm import tqdm
 
     bar = tqdm(
@@ -398,14 +400,25 @@ def train(
     try:
         for ep in range(start, episodes):
             row = run_episode(parts, episode_seed(int(cfg["seed"]), ep), wants_feedback)
-            n_updates = 0
+            n_updates, losses = 0, {}
             if (ep + 1) % int(t["updates_every"]) == 0 and len(parts.replay) >= max(
                 int(t["warmup"]), parts.agent.cfg.batch_size
             ):
-                for _ in range(int(t["updates"])):
-                    batch = parts.replay.sample(parts.agent.cfg.batch_size, parts.sample_rng)
-                    losses = parts.agent.update(batch)
-                n_updates = int(t["updates"])
+                history = [
+                    parts.agent.update(
+                        parts.replay.sample(parts.agent.cfg.batch_size, parts.sample_rng)
+                    )
+                    for _ in range(int(t["updates"]))
+                ]
+                n_updates = len(history)
+                losses = {k: float(np.mean([h[k] for h in history])) for k in history[0]}
+                if not (
+                    math.isfinite(losses["critic_loss"]) and math.isfinite(losses["actor_loss"])
+                ):
+                    raise FloatingPointError(
+                        f"episode {ep}: the losses are not finite "
+                        f"({losses}); lower the learning rates"
+                    )
             row.update(
                 episode=ep,
                 updates=n_updates,

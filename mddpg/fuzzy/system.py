@@ -159,6 +159,11 @@ class RuleSet:
         return self.no_rule_fires
 
 
+def _as_float(x: object) -> float:
+    """One number as a float (``.item()`` for a size-1 array, without numpy's warning)."""
+    return float(x.item()) if isinstance(x, np.ndarray) else float(x)  # type: ignore[arg-type]
+
+
 def _one_value_shape(inputs: Mapping[str, object], names: tuple[str, ...]) -> tuple | None:
     """The output shape if every input is a single number (a float or a size-1 array)."""
     shape: tuple = ()
@@ -214,7 +219,7 @@ class RuleSystem:
         self._check_names(inputs)
         scalar_shape = _one_value_shape(inputs, self.inputs)
         if scalar_shape is not None:  # one value: the pure-Python path
-            values = self._evaluate_scalar({n: float(inputs[n]) for n in self.inputs})  # type: ignore[arg-type]
+            values = self._evaluate_scalar({n: _as_float(inputs[n]) for n in self.inputs})  # type: ignore[arg-type]
             return {k: np.full(scalar_shape, v) for k, v in values.items()}
         arrays = np.broadcast_arrays(*(np.asarray(inputs[n], dtype=float) for n in self.inputs))
         shape = arrays[0].shape

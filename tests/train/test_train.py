@@ -1,0 +1,144 @@
+"""The training app end to end: a tiny run, its files, resume equivalence, and mddpg-eval."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from mddpg.config import CONF_DIR, register_resolvers, to_plain
+from mddpg.train import (
+    CHECKPOINT,
+    METRIC_COLUMNS,
+    TrainConfigError,
+    episode_seed,
+    load_checkpoint,
+    resumed_config,
+    train,
+)
+
+TINY = [
+    "train.episodes=20",
+    "train.updates_every=5",
+    "train.updates=5",
+    "train.warmup=64",
+    "train.checkpoint_every=10",
+    "train.progress=false",
+    "train.tensorboard=false",
+    "eval.episodes=2",
+]
+
+
+def composed(overrides: list[str]) -> dict:
+    register_resolvers()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return to_plain(compose(config_name="train", overrides=overrides))
+
+
+def read_metrics(path: Path) -> list[dict]:
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_tiny_run_from_the_command_line(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={run}", *TINY],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    rows = read_metrics(run / "metrics.csv")
+    assert [int(r["episode"]) for r in rows] == list(range(20))
+    assert set(METRIC_COLUMNS) <= set(rows[0])
+    for r in rows:
+        assert 1 <= int(r["steps"]) <= 50
+        assert r["success"] in ("0", "1")
+        assert float(r["peak_force"]) >= 0.0
+    # 5 updates after every 5th episode (replay holds >= 64 transitions by then: >= 16 steps
+    # per episode), and the losses are logged on those rows only
+    assert [int(r["updates"]) for r in rows] == [5 if (i + 1) % 5 == 0 else 0 for i in range(20)]
+    for r in rows:
+        assert (r["critic_loss"] == "nan") == (r["updates"] == "0")
+    state = load_checkpoint(run / CHECKPOINT)
+    assert state["episode"] == 20
+    assert (run / "eval_summary.csv").is_file() and (run / "eval_forces.png").is_file()
+    assert (run / ".hydra" / "config.yaml").is_file()
+    assert "task=dual_peg reward=fuzzy exploration=feedback seed=0" in result.stdout
+    assert "success_rate" in result.stdout
+
+    # mddpg-eval on that run, robustness start
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.evaluate", f"run={run}", "episodes=2", "start=robustness"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    out = next((run / "eval").glob("robustness_*"))
+    with (out / "eval_robustness_summary.csv").open() as fh:
+        summary = {r["policy"]: r for r in csv.DictReader(fh)}
+    assert set(summary) == {"mddpg", "p_controller"}
+    assert 0.0 <= float(summary["p_controller"]["success_rate"]) <= 1.0
+    episodes = (out / "eval_robustness_episodes.csv").read_text().splitlines()
+    assert len(episodes) == 1 + 2 * 2
+
+
+def test_resume_equals_one_long_run(tmp_path: Path) -> None:
+    cfg = composed(TINY)
+    cfg40 = composed([*TINY, "train.episodes=40"])
+    train(cfg40, tmp_path / "long")
+    train(cfg, tmp_path / "split")
+    state = load_checkpoint(tmp_path / "split" / CHECKPOINT)
+    assert state["episode"] == 20
+    train(resumed_config(state["config"], cfg40), tmp_path / "split", resume_state=state)
+
+    long_rows = read_metrics(tmp_path / "long" / "metrics.csv")
+    split_rows = read_metrics(tmp_path / "split" / "metrics.csv")
+    assert len(long_rows) == len(split_rows) == 40
+    for a, b in zip(long_rows, split_rows, strict=True):
+        assert {k: v for k, v in a.items() if k != "wall_time"} == {
+            k: v for k, v in b.items() if k != "wall_time"
+        }
+    long_state = load_checkpoint(tmp_path / "long" / CHECKPOINT)
+    split_state = load_checkpoint(tmp_path / "split" / CHECKPOINT)
+    for name, tensor in long_state["agent"]["actor"].items():
+        assert torch.equal(tensor, split_state["agent"]["actor"][name]), name
+
+
+def test_resume_refuses_other_settings() -> None:
+    saved = composed(TINY)
+    now = composed([*TINY, "agent.tau=0.01", "train.episodes=40"])
+    with pytest.raises(TrainConfigError, match=r"agent.tau \(0.001 in the run, 0.01 now\)"):
+        resumed_config(saved, now)
+    merged = resumed_config(saved, composed([*TINY, "train.episodes=40"]))
+    assert merged["train"]["episodes"] == 40 and merged["agent"] == saved["agent"]
+
+
+def test_bad_values_get_one_clear_error(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={tmp_path}", "train.episodes=0"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert result.returncode != 0
+    assert "train.episodes: expected a whole number >= 1, found 0" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_episode_seeds_do_not_depend_on_the_split() -> None:
+    seeds = [episode_seed(0, e) for e in range(100)]
+    assert len(set(seeds)) == 100
+    assert seeds[37] == episode_seed(0, 37) != episode_seed(1, 37)
+    assert np.all(np.array(seeds) >= 0)
