@@ -98,10 +98,13 @@ def test_omegaconf_dictconfig_table() -> None:
     plain = load_rule_system(table())
     x = {"depth": np.linspace(-1, 11, 13), "speed": 0.3, "load": 0.9}
     np.testing.assert_array_equal(system.evaluate(x), plain.evaluate(x))
-    # an override the Hydra way, on the config
-    cfg.sets.first.grid["values"][2][1] = -1
+    # overrides the way Hydra applies them (dotted keys with list indices)
+    OmegaConf.update(cfg, "sets.first.grid.values.2.1", -1)
+    OmegaConf.update(cfg, "sets.final.and", "product")
     changed = load_rule_system(cfg)
-    assert float(changed.evaluate_all({"depth": 10.0, "speed": 1.0, "load": 0.0})["first"]) == -1
+    out = changed.evaluate_all({"depth": 10.0, "speed": 1.0, "load": 0.0})
+    assert float(out["first"]) == -1
+    assert changed.sets["final"].and_op == "product"
     # a bad DictConfig is reported like a bad dict
     cfg.sets.first["and"] = "prod"
     with pytest.raises(RuleTableError, match="did you mean 'product'"):
@@ -253,6 +256,13 @@ def test_no_rule_fires_not_a_number() -> None:
         "sets.first.no_rule_fires",
         "expected 'error' or a number, found the text 'zero'",
     )
+
+
+def test_partial_grid_with_no_rules_at_all() -> None:
+    t = table()
+    t["sets"]["first"]["partial"] = True
+    t["sets"]["first"]["grid"]["values"] = [[None, None]] * 3
+    check(error_of(t), "sets.first.grid.values", "the grid has no rules")
 
 
 def test_partial_not_a_boolean() -> None:

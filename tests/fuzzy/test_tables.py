@@ -406,20 +406,13 @@ def test_size_one_arrays_keep_their_shape() -> None:
     system = SYSTEMS["paper"]
     point = {"depth": 12.5, "dz": 0.7, "force": 33.0, "moment": 1.1}
     want = system.evaluate({n: np.full(3, v) for n, v in point.items()})[0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # see the xfail below
-        out = system.evaluate({**point, "depth": np.array([12.5]), "dz": np.array([[0.7]])})
+    out = system.evaluate({**point, "depth": np.array([12.5]), "dz": np.array([[0.7]])})
     assert out.shape == (1, 1)
     assert float(out[0, 0]) == pytest.approx(want, abs=1e-14)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="system.py RuleSystem.evaluate_all: float(inputs[n]) on a size-1 array with ndim > 0 "
-    "is deprecated since NumPy 1.25 (DeprecationWarning, an error in a future NumPy); use "
-    "float(np.asarray(inputs[n]).reshape(())) or inputs[n].item() for arrays",
-)
 def test_size_one_arrays_do_not_warn() -> None:
+    """``float()`` of a size-1 array with ndim > 0 is deprecated since NumPy 1.25."""
     system = SYSTEMS["paper"]
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
