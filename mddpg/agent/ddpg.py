@@ -12,11 +12,12 @@ One call of :meth:`DDPG.update` on a replay mini-batch does, in this order:
    statistics copied from the online into the target networks (as Stable-Baselines3 does), so the
    targets normalise with statistics that match their weights.
 
-Modes: online networks are in train mode (batch statistics) during steps 2-3 only; acting and the
-target networks use eval mode (running statistics), which also makes single-state acting valid.
-The critic's running statistics are updated by both its own pass on (s, a) and the actor-loss pass
-on (s, pi(s)); both are replay states and the latter are policy actions, which is what the target
-critic later sees.
+Modes: the online critic is in train mode (batch statistics) for its own step 2 only, the online
+actor for step 3; acting, the target networks and the critic inside the actor loss use eval mode
+(running statistics). With batch statistics in the actor loss, the critic's batch norm would remove
+the batch mean of pi(s), and with it the gradient of any change common to all actions (see
+``tests/agent/test_ddpg.py::test_actor_learns_a_common_shift``). Single-state acting is valid in
+eval mode.
 """
 
 from __future__ import annotations
@@ -166,13 +167,17 @@ class DDPG:
         self.critic_opt.step()
 
         # Eq. 5: deterministic policy gradient, ascend Q(s, pi(s)); only the actor gets gradients.
+        # The critic is evaluated with its running statistics here: in train mode its batch norm
+        # would subtract the batch mean of pi(s) (through the action branch and the layers after
+        # the concatenation), so the gradient of mean Q with respect to a shift common to all
+        # actions would vanish and the actor could not learn, e.g., "descend faster everywhere".
+        self.critic.eval()
         actor_loss = -self.critic(obs, self.actor(obs)).mean()
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward(inputs=self._actor_params)
         self.actor_opt.step()
 
         self.actor.eval()
-        self.critic.eval()
 
         self.soft_update_targets(cfg.tau)
         self.n_updates += 1

@@ -92,7 +92,7 @@ def test_target_batch_norm_statistics_follow_online():
         for k, v in on.items():
             assert torch.equal(v, tg[k]), k
     assert bn_t.running_mean.abs().sum() > 0
-    assert int(bn_t.num_batches_tracked) == 6  # critic pass + actor-loss pass per update
+    assert int(bn_t.num_batches_tracked) == 3  # the critic pass only (actor loss: eval mode)
     # weights move only by tau, unlike the copied statistics
     w, w_t = agent.actor.out.weight, agent.actor_target.out.weight
     assert not torch.equal(w, w_t)
@@ -199,3 +199,28 @@ def test_config_works_as_omegaconf_structured_config():
     agent = DDPG(OmegaConf.to_object(cfg))
     assert [m[0].out_features for m in agent.actor.body] == [16, 8]
     assert agent.critic_opt.param_groups[0]["lr"] == 0.005
+
+
+def test_actor_learns_a_common_shift():
+    """Every state rewards a larger a_z equally (r = a_z, terminal): the actor must move its
+    mean a_z up. With the critic's batch statistics in the actor loss this gradient is removed by
+    batch norm, and the mean does not move."""
+    torch.manual_seed(0)
+    agent = DDPG(DDPGConfig(actor_lr=1e-3, critic_lr=1e-2, tau=1e-2), seed=0)
+    rng = np.random.default_rng(0)
+    n = 64
+    obs_pool = rng.uniform(-1, 1, (512, 12)).astype(np.float32)
+    before = agent.act(obs_pool)[:, 2].mean()
+    for _ in range(300):
+        idx = rng.integers(0, 512, n)
+        action = rng.uniform(-0.2, 0.2, (n, 6)).astype(np.float32)
+        batch = Batch(
+            obs=obs_pool[idx],
+            action=action,
+            reward=action[:, 2].copy(),
+            next_obs=obs_pool[idx],
+            terminated=np.ones(n, np.float32),
+        )
+        agent.update(batch)
+    after = agent.act(obs_pool)[:, 2].mean()
+    assert after > before + 0.1  # b = 0.2: most of the way to the bound
