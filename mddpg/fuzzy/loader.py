@@ -197,6 +197,7 @@ class TableReader:
             raise self.error("sets", f"expected a mapping of rule sets, found {_kind(raw_sets)}")
         sets = {str(n): self.rule_set(str(n), s, variables) for n, s in raw_sets.items()}
         order = self.dependency_order(sets)
+        self.check_all_used(variables, sets)
         output = self.output_name(table.get("output"), sets)
         self.check_cascade_ranges(sets, variables)
         description = str(table.get("description", "") or "")
@@ -226,7 +227,12 @@ class TableReader:
 
     def terms(self, key: str, spec: object, lo: float, hi: float) -> dict[str, Trapezoid]:
         key = f"{key}.terms"
-        if isinstance(spec, Mapping) and "even" in spec:
+        even = spec.get("even") if isinstance(spec, Mapping) else None
+        if (
+            isinstance(even, Sequence)
+            and not isinstance(even, str)
+            and not any(_is_number(n) or isinstance(n, Mapping) for n in even)
+        ):  # the shorthand; a term named 'even' has breakpoints or a shape mapping as its value
             spec = self.keys(spec, key, EVEN_KEYS)
             names = spec["even"]
             if not isinstance(names, Sequence) or isinstance(names, str) or len(names) < 2:
@@ -532,6 +538,17 @@ class TableReader:
         ante = np.array(list(seen), dtype=np.intp)
         cons = np.array([v for _, v in seen.values()])
         return tuple(names), ante, cons
+
+    def check_all_used(self, variables: dict[str, Variable], sets: dict[str, RuleSet]) -> None:
+        """Every variable is some set's input or output: an unused one would still be demanded
+        as an input by :meth:`RuleSystem.evaluate`, which is surely not what the table meant."""
+        used = {i for s in sets.values() for i in s.inputs} | set(sets)
+        for name in variables:
+            if name not in used:
+                raise self.error(
+                    f"variables.{name}",
+                    "not used by any set; remove it or use it as an input of a set",
+                )
 
     # ------------------------------------------------------------------ the cascade
     def dependency_order(self, sets: dict[str, RuleSet]) -> list[str]:

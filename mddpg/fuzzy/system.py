@@ -221,9 +221,12 @@ class RuleSystem:
         if scalar_shape is not None:  # one value: the pure-Python path
             values = self._evaluate_scalar({n: _as_float(inputs[n]) for n in self.inputs})  # type: ignore[arg-type]
             return {k: np.full(scalar_shape, v) for k, v in values.items()}
-        arrays = np.broadcast_arrays(*(np.asarray(inputs[n], dtype=float) for n in self.inputs))
+        arrays = np.broadcast_arrays(*(np.asarray(inputs[n]) for n in self.inputs))
         shape = arrays[0].shape
-        flat = {n: self._prepare(n, a.ravel()) for n, a in zip(self.inputs, arrays, strict=True)}
+        flat = {
+            n: self._prepare(n, a.ravel()).astype(float, copy=False)
+            for n, a in zip(self.inputs, arrays, strict=True)
+        }
         total = arrays[0].size
         out = {name: np.empty(total) for name in self.sets}
         for start in range(0, max(total, 1), CHUNK):
@@ -270,6 +273,10 @@ class RuleSystem:
             )
 
     def _prepare(self, name: str, x: np.ndarray) -> np.ndarray:
+        if x.dtype.kind not in "fiu":
+            raise ValueError(
+                f"{self.source}: input '{name}' must be numbers, found an array of {x.dtype}"
+            )
         if not np.all(np.isfinite(x)):
             raise ValueError(f"{self.source}: input '{name}' has non-finite values (NaN or inf)")
         lo, hi = self.variables[name].universe

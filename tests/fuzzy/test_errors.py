@@ -639,3 +639,28 @@ def test_errors_from_a_file_name_the_file(tmp_path: Path) -> None:
     system = load_rule_system(good)
     assert system.source == str(good)
     assert float(system.evaluate({"depth": 5.0, "speed": 1.0, "load": 0.0})) == pytest.approx(0.125)
+
+
+def test_unused_variable() -> None:
+    t = table()
+    t["variables"]["spare"] = {"universe": [0, 1], "terms": {"even": ["lo", "hi"]}}
+    check(error_of(t), "variables.spare", "not used by any set")
+
+
+def test_a_term_named_even_is_a_term() -> None:
+    two = {"universe": [0, 1], "terms": {"even": [0, 0, 1], "odd": [0, 1, 1]}}
+    t = {
+        "variables": {"x": two, "y": copy.deepcopy(two)},
+        "sets": {"s": {"grid": {"rows": "x", "cols": "y", "values": [[0, 1], [2, 3]]}}},
+    }
+    system = load_rule_system(t, name="tiny.yaml")
+    assert system.variables["x"].term_names == ("even", "odd")
+    assert float(system.evaluate({"x": 1.0, "y": 0.0})) == 2.0  # x odd, y even
+
+
+def test_boolean_inputs_are_rejected() -> None:
+    system = load_rule_system(table(), name="tiny.yaml")
+    values = {n: 0.5 for n in system.inputs}
+    values[system.inputs[0]] = np.array([True, False])
+    with pytest.raises(ValueError, match="must be numbers, found an array of bool"):
+        system.evaluate(values)
