@@ -1,10 +1,16 @@
 # mddpg-plot-episode: forces, moments and depth over one episode (like the paper's Figs. 11-12)
-task: dual_peg            # a name in conf/task/
-controller: paper_sim     # a table in rules/controller/, or null for direct increments (zero action)
+task: dual_peg            # a name in conf/task/ (ignored with run=)
+controller: paper_sim     # a table in rules/controller/, or null for zero pose increments
 start: random             # random | robustness | exact
-pose: null                # [Px, Py, Pz, Ox, Oy, Oz] for start: exact
+pose: null                # [Px, Py, Pz, Ox, Oy, Oz]: an exact start pose
 seed: 0
-out: episode.png          # written under the Hydra run directory
+run: null                 # a training run folder: its policy next to the P controller
+out: episode.png          # written into the Hydra run folder, with episode.csv
+
 hydra:
+  searchpath:
+    - file://${mddpg_root:}
   job:
     chdir: false
+  run:
+    dir: outputs/plot_episode/${now:%Y-%m-%d_%H-%M-%S-%f}

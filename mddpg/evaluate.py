@@ -36,7 +36,7 @@ SUMMARY_KEYS = (
 
 @dataclass
 class EpisodeTrace:
-    """One test episode: per-step arrays of length T (steps) plus the outcome."""
+    """One test episode: arrays of ``steps + 1`` rows (start state, then after each step)."""
 
     seed: int
     success: bool
@@ -49,12 +49,12 @@ class EpisodeTrace:
 
     @property
     def f_max(self) -> np.ndarray:
-        """(T,) max |F| per step, N."""
+        """(T + 1,) max |F| per state, N."""
         return np.abs(self.force).max(axis=1) if len(self.force) else np.zeros(0)
 
     @property
     def m_max(self) -> np.ndarray:
-        """(T,) max |M| per step, Nm."""
+        """(T + 1,) max |M| per state, Nm."""
         return np.abs(self.moment).max(axis=1) if len(self.moment) else np.zeros(0)
 
 
@@ -63,11 +63,21 @@ def zero_policy(obs: np.ndarray) -> np.ndarray:
     return np.zeros(6, dtype=np.float32)
 
 
-def run_episode(env: Any, policy: Policy, seed: int, start: str | None = None) -> EpisodeTrace:
-    """Run one episode of ``policy`` from ``env.reset(seed=seed)`` until it ends."""
-    options = {"start": start} if start else None
-    obs, info = env.reset(seed=seed, options=options)
-    depth, force, moment, ret = [], [], [], 0.0
+def run_episode(
+    env: Any, policy: Policy, seed: int, start: str | None = None, pose: Any = None
+) -> EpisodeTrace:
+    """Run one episode of ``policy`` from ``env.reset(seed=seed)`` until it ends.
+
+    ``start`` overrides the task's start condition, ``pose`` gives an exact start pose. The
+    trace's arrays have ``steps + 1`` rows: the start state, then the state after each step.
+    """
+    options: dict[str, Any] = {}
+    if start:
+        options["start"] = start
+    if pose is not None:
+        options["pose"] = list(pose)
+    obs, info = env.reset(seed=seed, options=options or None)
+    depth, force, moment, ret = [info["depth"]], [obs[6:9]], [obs[9:12]], 0.0
     while True:
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         ret += float(reward)
@@ -99,7 +109,8 @@ def evaluate_policies(
 
 
 def summarise(traces: list[EpisodeTrace]) -> dict[str, float]:
-    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over all steps."""
+    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over all states
+    of all episodes (the start states included)."""
     f = np.concatenate([t.f_max for t in traces]) if traces else np.zeros(0)
     m = np.concatenate([t.m_max for t in traces]) if traces else np.zeros(0)
     nan = math.nan

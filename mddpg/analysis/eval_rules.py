@@ -16,12 +16,13 @@ def format_evaluation(system: RuleSystem, at: dict) -> str:
     inputs = midpoint_inputs(system, {k: 0.0 for k in at}, key="at")  # validates names
     inputs.update({k: np.asarray(v, dtype=float) for k, v in at.items()})
     outputs = system.evaluate_all(inputs)
-    arrays = np.broadcast_arrays(*(np.asarray(inputs[n]) for n in system.inputs),
-                                 *outputs.values())
+    arrays = np.broadcast_arrays(*(np.asarray(inputs[n]) for n in system.inputs), *outputs.values())
     names = [*(f"{n} [{system.unit(n)}]" for n in system.inputs), *outputs]
     width = max(12, *(len(n) for n in names))
-    lines = [f"{system.source}: {system.description}".rstrip(": "),
-             "  ".join(n.rjust(width) for n in names)]
+    lines = [
+        f"{system.source}: {system.description}".rstrip(": "),
+        "  ".join(n.rjust(width) for n in names),
+    ]
     for row in zip(*(a.ravel() for a in arrays), strict=True):
         lines.append("  ".join(f"{v:{width}.6g}" for v in row))
     return "\n".join(lines)

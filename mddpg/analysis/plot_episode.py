@@ -1,70 +1,87 @@
-"""Plot forces, moments and depth over the steps of one episode (paper Figs. 11 and 12).
+"""``mddpg-plot-episode``: forces, moments and depth over the steps of one episode (Figs. 11-12).
 
-``python -m mddpg.analysis.plot_episode start=robustness controller=authors_code`` (Hydra
-primary config ``conf/plot_episode.yaml``); the figure goes to the Hydra run directory. The
-policy is the zero revision, i.e. the P controller alone.
+    mddpg-plot-episode                                        # P controller, random start
+    mddpg-plot-episode start=robustness controller=authors_code task=dual_peg_authors
+    mddpg-plot-episode run=outputs/train/<run folder> start=robustness   # trained vs P controller
+
+Without ``run`` the policy is the zero revision, i.e. the P controller alone (``controller=null``:
+zero pose increments). With ``run`` the trained policy of that run and the P controller are drawn
+side by side from the same start pose and noise (the run's own task and controller are used).
+The figure and a CSV of the trace(s) go to the Hydra run folder.
 """
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import hydra
-import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from mddpg.analysis.traces import plot_traces
+from mddpg.config import CONF_DIR, register_resolvers
+from mddpg.evaluate import EpisodeTrace, run_episode, zero_policy
 from mddpg.registration import make_env
 
-CONF = str(Path(__file__).resolve().parents[2] / "conf")
+
+def write_trace_csv(traces: dict[str, EpisodeTrace], path: Path) -> None:
+    """One row per policy and state: policy, step, depth, Fx..Fz, Mx..Mz."""
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["policy", "step", "depth", "fx", "fy", "fz", "mx", "my", "mz"])
+        for name, t in traces.items():
+            for k in range(len(t.depth)):
+                w.writerow(
+                    [
+                        name,
+                        k,
+                        f"{t.depth[k]:.6g}",
+                        *(f"{v:.6g}" for v in t.force[k]),
+                        *(f"{v:.6g}" for v in t.moment[k]),
+                    ]
+                )
 
 
-def run_episode(task="dual_peg", controller="paper_sim", start="random", pose=None, seed=0):
-    """Returns (obs (T+1, 12), depth (T+1,), reason)."""
-    env = make_env(task=task, controller=controller, start=start if pose is None else None)
-    opts = {"pose": list(pose)} if pose is not None else {}
-    obs, info = env.reset(seed=seed, options=opts)
-    traj, depth = [obs], [info["depth"]]
-    while True:
-        obs, _, term, trunc, info = env.step(np.zeros(6))
-        traj.append(obs)
-        depth.append(info["depth"])
-        if term or trunc:
-            return np.array(traj), np.array(depth), info["reason"]
+register_resolvers()
 
 
-def plot(traj, depth, reason, title, out):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    k = np.arange(len(depth))
-    fig, ax = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-    for i, n in enumerate("xyz"):
-        ax[0].plot(k, traj[:, 6 + i], label=f"F{n}")
-        ax[1].plot(k, traj[:, 9 + i], label=f"M{n}")
-    ax[2].plot(k, depth, "k")
-    ax[0].set_ylabel("force on pegs (N)")
-    ax[1].set_ylabel("moment about O' (Nm)")
-    ax[2].set_ylabel("depth (mm)")
-    ax[2].set_xlabel("step")
-    ax[0].legend(ncol=3)
-    ax[1].legend(ncol=3)
-    ax[0].set_title(f"{title}: {reason}")
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-
-
-@hydra.main(version_base="1.3", config_path=CONF, config_name="plot_episode")
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="plot_episode")
 def main(cfg: DictConfig) -> None:
+    """Hydra entry point of ``mddpg-plot-episode``."""
     from hydra.core.hydra_config import HydraConfig
 
     c = OmegaConf.to_container(cfg, resolve=True)
-    traj, depth, reason = run_episode(c["task"], c["controller"], c["start"], c["pose"], c["seed"])
-    out = Path(HydraConfig.get().runtime.output_dir) / c["out"]
-    plot(traj, depth, reason, f"{c['task']} / {c['controller']} / {c['start']}", out)
-    print(f"{reason} after {len(depth) - 1} steps, depth {depth[-1]:.2f} mm -> {out}")
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        if c["run"]:
+            from mddpg.train import CHECKPOINT, build, load_checkpoint, restore
+
+            state = load_checkpoint(Path(c["run"]) / CHECKPOINT)
+            parts = build(state["config"])
+            restore(parts, state)
+            env = parts.env
+
+            def trained(obs):
+                return parts.agent.act(parts.normalize(obs))
+
+            policies = {"mddpg": trained, "p_controller": zero_policy}
+            title = f"{c['run']} / {c['start']}"
+        else:
+            env = make_env(task=c["task"], controller=c["controller"])
+            policies = {"p_controller" if c["controller"] else "zero increments": zero_policy}
+            title = f"{c['task']} / {c['controller']} / {c['start']}"
+        traces = {
+            name: run_episode(env, pol, int(c["seed"]), c["start"], c["pose"])
+            for name, pol in policies.items()
+        }
+    except (ValueError, FileNotFoundError) as exc:
+        raise SystemExit(f"error: {exc}") from None
+    figure = plot_traces(traces, out_dir / c["out"], title)
+    write_trace_csv(traces, figure.with_suffix(".csv"))
+    for name, t in traces.items():
+        outcome = "success" if t.success else t.reason
+        print(f"{name}: {outcome} after {t.steps} steps, depth {t.depth[-1]:.2f} mm")
+    print(f"wrote {figure} and {figure.with_suffix('.csv').name}")
 
 
 if __name__ == "__main__":

@@ -36,9 +36,15 @@ def write_surface_csv(surface: Surface, path: Path) -> None:
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
 
 
-def plot_rule_system(system: RuleSystem, out_dir: Path, *, resolution: int = 81, dpi: int = 110,
-                     slices: list[tuple[str, str]] | None = None,
-                     fixed: dict[str, float] | None = None) -> list[Path]:
+def plot_rule_system(
+    system: RuleSystem,
+    out_dir: Path,
+    *,
+    resolution: int = 81,
+    dpi: int = 110,
+    slices: list[tuple[str, str]] | None = None,
+    fixed: dict[str, float] | None = None,
+) -> list[Path]:
     """Write every figure of ``system`` into ``out_dir``; return the paths written."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -55,8 +61,9 @@ def plot_rule_system(system: RuleSystem, out_dir: Path, *, resolution: int = 81,
         x_name, y_name = rule_set.inputs[1], rule_set.inputs[0]  # grid cols across, rows up
         if len(rule_set.inputs) > 2:
             x_name, y_name = rule_set.inputs[0], rule_set.inputs[1]
-        surface = surface_grid(system, x_name, y_name, output=name, fixed=fixed,
-                               resolution=resolution)
+        surface = surface_grid(
+            system, x_name, y_name, output=name, fixed=fixed, resolution=resolution
+        )
         title = f"set '{name}' ({rule_set.n_rules} rules, {rule_set.and_op} AND)"
         save(plot_surface(system, surface, title), f"set_{name}.png")
         write_surface_csv(surface, out_dir / f"set_{name}.csv")
@@ -64,8 +71,10 @@ def plot_rule_system(system: RuleSystem, out_dir: Path, *, resolution: int = 81,
     for x_name, y_name in slices if slices is not None else default_slices(system):
         for axis in (x_name, y_name):
             if axis not in system.inputs:
-                raise ValueError(f"plot.slices names {axis!r}, not a crisp input of "
-                                 f"{system.source}; inputs: {', '.join(system.inputs)}")
+                raise ValueError(
+                    f"plot.slices names {axis!r}, not a crisp input of "
+                    f"{system.source}; inputs: {', '.join(system.inputs)}"
+                )
         surface = surface_grid(system, x_name, y_name, fixed=fixed, resolution=resolution)
         title = f"cascade output '{system.output}' over {x_name} x {y_name}"
         save(plot_surface(system, surface, title), f"cascade_{x_name}_{y_name}.png")
@@ -90,8 +99,10 @@ def main(cfg: DictConfig) -> None:
     slices = cfg.plot.slices
     try:
         written = plot_rule_system(
-            system, out_dir,
-            resolution=int(cfg.plot.resolution), dpi=int(cfg.plot.dpi),
+            system,
+            out_dir,
+            resolution=int(cfg.plot.resolution),
+            dpi=int(cfg.plot.dpi),
             slices=[tuple(s) for s in slices] if slices is not None else None,
             fixed={k: float(v) for k, v in to_plain(cfg.plot.fixed).items()},
         )

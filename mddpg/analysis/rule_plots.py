@@ -35,8 +35,9 @@ class Surface:
     fixed: dict[str, float]
 
 
-def midpoint_inputs(system: RuleSystem, fixed: Mapping[str, float] | None = None,
-                    key: str = "plot.fixed") -> dict:
+def midpoint_inputs(
+    system: RuleSystem, fixed: Mapping[str, float] | None = None, key: str = "plot.fixed"
+) -> dict:
     """Crisp inputs held at ``fixed`` where given, else at the middle of their universe.
 
     ``key`` names the config key ``fixed`` came from, for the error on an unknown input.
@@ -92,8 +93,9 @@ def upstream_inputs(system: RuleSystem, set_name: str) -> set[str]:
     return found
 
 
-def set_surface(system: RuleSystem, set_name: str, axes: Mapping[str, np.ndarray],
-                base: Mapping[str, float]) -> np.ndarray:
+def set_surface(
+    system: RuleSystem, set_name: str, axes: Mapping[str, np.ndarray], base: Mapping[str, float]
+) -> np.ndarray:
     """Output of one set with its inputs set directly (others at ``base`` or mid-universe)."""
     rule_set = system.sets[set_name]
     shape = next(iter(axes.values())).shape
@@ -125,8 +127,12 @@ def plot_memberships(system: RuleSystem, name: str, resolution: int = 401) -> pl
     for term_name, term in var.terms.items():
         ax.plot(xs, term(xs), label=f"{term_name}: {term.describe()}")
     kind = "set output" if name in system.sets else "input"
-    ax.set(xlabel=_label(system, name), ylabel="membership", ylim=(-0.03, 1.08),
-           title=f"{name} ({kind}) - {system.source}")
+    ax.set(
+        xlabel=_label(system, name),
+        ylabel="membership",
+        ylim=(-0.03, 1.08),
+        title=f"{name} ({kind}) - {system.source}",
+    )
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -139,8 +145,11 @@ def plot_surface(system: RuleSystem, surface: Surface, title: str) -> plt.Figure
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     gx, gy = np.meshgrid(surface.xs, surface.ys)
     ax3.plot_surface(gx, gy, surface.z, cmap="viridis", linewidth=0, antialiased=True)
-    ax3.set(xlabel=_label(system, surface.x_name), ylabel=_label(system, surface.y_name),
-            zlabel=surface.output)
+    ax3.set(
+        xlabel=_label(system, surface.x_name),
+        ylabel=_label(system, surface.y_name),
+        zlabel=surface.output,
+    )
     ax2 = fig.add_subplot(1, 2, 2)
     image = ax2.imshow(
         surface.z,

@@ -16,8 +16,8 @@ import numpy as np  # noqa: E402
 def plot_traces(traces: Mapping[str, Any], path: Path, title: str = "") -> Path:
     """One column per episode (e.g. "P controller" and "MDDPG"): F, M and depth over steps.
 
-    Each trace needs ``force`` (T, 3) N, ``moment`` (T, 3) Nm, ``depth`` (T,) mm, ``success``,
-    ``steps``.
+    Each trace needs ``force`` (T + 1, 3) N, ``moment`` (T + 1, 3) Nm, ``depth`` (T + 1,) mm
+    (row 0 the start state), ``success``, ``reason`` and ``steps``.
     """
     names = list(traces)
     fig, axes = plt.subplots(
@@ -25,12 +25,12 @@ def plot_traces(traces: Mapping[str, Any], path: Path, title: str = "") -> Path:
     )
     for col, name in enumerate(names):
         t = traces[name]
-        steps = np.arange(1, len(t.depth) + 1)
+        steps = np.arange(len(t.depth))  # 0 = the start state
         for k, axis in enumerate("xyz"):
             axes[0, col].plot(steps, t.force[:, k], label=f"F{axis}")
             axes[1, col].plot(steps, t.moment[:, k], label=f"M{axis}")
         axes[2, col].plot(steps, t.depth, color="k")
-        outcome = "success" if t.success else "failure"
+        outcome = "success" if t.success else f"failure ({t.reason})"
         axes[0, col].set_title(f"{name}: {outcome} in {t.steps} steps", fontsize=10)
         axes[0, col].set_ylabel("force [N]")
         axes[1, col].set_ylabel("moment [Nm]")

@@ -1,4 +1,4 @@
-"""Timing of the agent and the exploration hot paths: ``python -m mddpg.agent.bench``.
+"""Timing of the agent and the exploration hot paths: ``python bench/agent.py``.
 
 Prints ms per update (replay sample + :meth:`DDPG.update`, batch 64), us per single-state
 ``DDPG.act`` and per exploratory step (``Explorer.act`` + ``after_step``, kind ``feedback``), and
@@ -18,7 +18,7 @@ from mddpg.agent.ddpg import DDPG, DDPGConfig
 from mddpg.agent.replay import ReplayBuffer
 from mddpg.exploration import StepFeedback, make_exploration
 
-TABLE = pathlib.Path(__file__).parents[2] / "rules" / "exploration" / "paper.yaml"
+TABLE = pathlib.Path(__file__).parents[1] / "rules" / "exploration" / "paper.yaml"
 
 
 def main() -> None:
