@@ -212,6 +212,11 @@ class RuleSystem:
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, inputs: Mapping[str, object]) -> np.ndarray:
         """Final output for ``inputs`` (name -> array-like); the broadcast shape of the inputs."""
+        self._check_names(inputs)
+        scalar_shape = _one_value_shape(inputs, self.inputs)
+        if scalar_shape is not None:  # one value: the pure-Python path
+            values = self._evaluate_scalar({n: _as_float(inputs[n]) for n in self.inputs})
+            return np.full(scalar_shape, values[self.output])
         return self.evaluate_all(inputs)[self.output]
 
     def evaluate_all(self, inputs: Mapping[str, object]) -> dict[str, np.ndarray]:
@@ -258,6 +263,8 @@ class RuleSystem:
 
     # ------------------------------------------------------------------ input checks
     def _check_names(self, inputs: Mapping[str, object]) -> None:
+        if len(inputs) == len(self.inputs) and all(n in inputs for n in self.inputs):
+            return
         missing = [n for n in self.inputs if n not in inputs]
         extra = [n for n in inputs if n not in self.inputs]
         if extra:

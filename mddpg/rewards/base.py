@@ -20,7 +20,7 @@ class RewardConfigError(ValueError):
 
 def success_bonus(success: np.ndarray, steps: np.ndarray, k_max: int) -> np.ndarray:
     """Eq. 9: ``r1 = 1 - K / K_max`` where the episode succeeded at step K, else 0; ``(N,)``."""
-    return np.where(success, 1.0 - np.asarray(steps, dtype=float) / k_max, 0.0)
+    return np.asarray(success, dtype=float) * (1.0 - np.asarray(steps, dtype=float) / k_max)
 
 
 class StepReward:
