@@ -33,7 +33,9 @@ start:
   max_tries: 100                             # rounds of redrawing rejected poses
   pose: null                                 # for mode exact: [Px, Py, Pz, Ox, Oy, Oz]
   robustness:                                # Section VI-B: after the search phase...
-    depth: 0.1                               # ...coaxial, tips 0.1 mm in (our choice), then
+    depth: 1.0                               # ...coaxial, tips 1 mm in (our choice: with the
+                                             # code's Fz clip at F_ref the P controller stalls
+                                             # there, as in the paper), then
     rotate_z: 1.0                            # rotate 1.0 deg about base Z
     shift_y: 0.1                             # shift 0.1 mm along Y
 bounds:                                      # normalisation of [P, O, F, M] to [-1, 1]

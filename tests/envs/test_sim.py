@@ -53,13 +53,16 @@ def test_robustness_start_pose():
     t = load_task("dual_peg", **QUIET)
     env = PegInHoleEnv(t, PForceController())
     obs, _ = env.reset(options={"start": "robustness"})
-    np.testing.assert_allclose(obs[:6], [0, 0.1, t.nominal_pose(1.0)[2], 0, 0, 1.0])
-    # the tips (1 mm in) are 1.7 mm off their axes: the smaller penetration is axial, so both
-    # pegs stand on the top face: Fz = 2 * E * 1 mm, no moment about Z
-    assert obs[8] == pytest.approx(2 * t.stiffness * 1.0, rel=1e-6)
+    d = t.robust_depth
+    np.testing.assert_allclose(obs[:6], [0, 0.1, t.nominal_pose(d)[2], 0, 0, 1.0])
+    # the tips (d mm in) are 1.7 mm off their axes: the smaller penetration is axial, so both
+    # pegs stand on the top face: Fz = 2 * E * d, no moment about Z
+    assert obs[8] == pytest.approx(2 * t.stiffness * d, rel=1e-6)
     assert abs(obs[11]) < 1e-9
+    # the P controller pushes on towards F_ref = 100 N; on the stiff top face its loop gain
+    # Kp_z * E * 2 pegs = 8 overshoots far past the 150 N safety limit in one step
     info = run(env, options={"start": "robustness"})
-    assert info["reason"] == "moment_limit"
+    assert info["reason"] == "force_limit" and info["steps"] == 1
 
 
 def test_random_start_is_in_contact_and_in_range():
@@ -179,3 +182,14 @@ def test_config_errors_are_clear():
         full = yaml.safe_load((task_dir() / "dual_peg.yaml").read_text())
         full["episode"] = raw["episode"]
         load_task(full)
+
+
+def test_authors_variant_stalls_on_the_robustness_start_as_in_the_paper():
+    """The code's Fz clip at 100 N = F_ref makes a_e_z = 0 on the top face: the P controller
+    cannot reduce Fz and runs out of steps (the paper's Section VI-B failure)."""
+    from mddpg.registration import make_env
+
+    env = make_env(task="dual_peg_authors", controller="authors_code")
+    info = run(env, options={"start": "robustness"})
+    assert info["reason"] == "max_steps" and info["steps"] == env.task.k_max
+    assert info["depth"] < 2.0
