@@ -34,7 +34,9 @@ def group_source(group: str, package: str | None = None) -> str:
     if not HydraConfig.initialized():
         return f"<{group}>"
     hc = HydraConfig.get()
-    choice = hc.runtime.choices.get(group)
+    choices = hc.runtime.choices
+    choice = choices.get(f"{group}@{package}") if package else None
+    choice = choice or choices.get(group)
     label = f"{group}/{choice}.yaml" if choice else f"<{group}>"
     prefix = f"{package or group}."
     touched = [o for o in hc.overrides.task if o.lstrip("+~").startswith(prefix)]
