@@ -31,7 +31,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from mddpg.agent.networks import Actor, Critic, NetworkConfig, is_normalisation
+from mddpg.agent.backprop import ActorPass, CriticPass, FusedAdam
+from mddpg.agent.networks import Actor, Critic, NetworkConfig, folded_policy, is_normalisation
 from mddpg.agent.replay import Batch
 
 
@@ -50,6 +51,9 @@ class DDPGConfig:
             (not biases, not normalisation layers); authors' code 1e-2; default 0 (paper silent).
         num_threads: passed to ``torch.set_num_threads`` at construction (1 is fastest for these
             small networks); ``None`` leaves torch's setting alone.
+        manual_gradients: compute the update with the hand-written passes of
+            :mod:`mddpg.agent.backprop` (same losses and gradients, ~4x faster); ``False`` uses
+            autograd (:meth:`DDPG.update_reference`).
     """
 
     net: NetworkConfig = field(default_factory=NetworkConfig)
@@ -61,6 +65,7 @@ class DDPGConfig:
     buffer_size: int = 10_000
     critic_l2: float = 0.0
     num_threads: int | None = 1
+    manual_gradients: bool = True
 
 
 def _norm_buffers(module: nn.Module) -> list[torch.Tensor]:
@@ -105,16 +110,31 @@ class DDPG:
         self._target_stats = _norm_buffers(self.actor_target) + _norm_buffers(self.critic_target)
         self._actor_params = list(self.actor.parameters())
         self._critic_weights = [m.weight for m in self.critic.modules() if isinstance(m, nn.Linear)]
+        # Hand-written passes (views of the modules' tensors) and the direct Adam steps, the
+        # latter bound lazily (they create the optimiser state) and again after a load.
+        self._actor_pass, self._critic_pass = ActorPass(self.actor), CriticPass(self.critic)
+        self._actor_target_pass = ActorPass(self.actor_target)
+        self._critic_target_pass = CriticPass(self.critic_target)
+        self._bn_counts = self._actor_pass.counts + self._critic_pass.counts
+        self._adams: tuple[FusedAdam, FusedAdam] | None = None
+        self._policy = folded_policy(self.actor)
         self.n_updates = 0
 
-    @torch.inference_mode()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic action pi(s) in [-b, b].
+        """Deterministic action pi(s) in [-b, b], float32.
 
         Shapes: (n, obs_dim) -> (n, act_dim), or (obs_dim,) -> (act_dim,).
 
-        ``obs`` are normalised states. Uses running batch-norm statistics (eval mode).
+        ``obs`` are normalised states. Uses running batch-norm statistics (eval mode), through a
+        numpy snapshot of the actor with batch norm folded into its Linears
+        (:class:`mddpg.agent.networks.FoldedPolicy`, refreshed when the actor changes); equal
+        to :meth:`act_reference` to ~1e-7.
         """
+        return self._policy(obs)
+
+    @torch.inference_mode()
+    def act_reference(self, obs: np.ndarray) -> np.ndarray:
+        """:meth:`act` through the torch module (eval mode)."""
         x = torch.as_tensor(obs, dtype=torch.float32)
         if x.ndim == 1:
             return self.actor(x[None])[0].numpy()
@@ -129,22 +149,88 @@ class DDPG:
         Target networks in eval mode (running statistics). Truncated transitions carry
         ``terminated = 0`` and so bootstrap.
         """
-        q_next = self.critic_target(next_obs, self.actor_target(next_obs)).squeeze(-1)
+        if self.cfg.manual_gradients:
+            a_next = self._actor_target_pass.forward(next_obs, train=False)[0]
+            q_next = self._critic_target_pass.forward(next_obs, a_next, train=False)[0]
+            q_next = q_next.squeeze(-1)
+        else:
+            q_next = self.critic_target(next_obs, self.actor_target(next_obs)).squeeze(-1)
         return reward + self.cfg.gamma * (1.0 - terminated) * q_next
 
     @torch.no_grad()
     def soft_update_targets(self, tau: float) -> None:
         """theta' <- theta' + tau (theta - theta') (fused), then copy the batch-norm statistics."""
         torch._foreach_lerp_(self._target_params, self._online_params, tau)
-        torch._foreach_copy_(self._target_stats, self._online_stats)
+        if self._target_stats:  # none without batch norm (foreach ops refuse empty lists)
+            torch._foreach_copy_(self._target_stats, self._online_stats)
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One gradient step of critic and actor plus the soft target update.
 
         Returns ``critic_loss`` (MSE, without L2), ``actor_loss`` (-mean Q(s, pi(s))) and
         ``q_mean`` (mean Q(s, a) of the batch before the step).
+
+        The same maths as :meth:`update_reference`, with the gradients computed by the
+        hand-written passes of :mod:`mddpg.agent.backprop` (no autograd) and written into each
+        parameter's ``.grad`` before the Adam steps. Modules stay in eval mode throughout; the
+        passes choose batch or running statistics themselves (see the module docstring).
         """
+        if not self.cfg.manual_gradients:
+            return self.update_reference(batch)
+        with torch.no_grad():
+            return self._update_manual(batch)
+
+    def _update_manual(self, batch: Batch) -> dict[str, float]:
         cfg = self.cfg
+        if self._adams is None:
+            self._adams = (
+                FusedAdam(self.actor_opt, self._actor_pass.grads),
+                FusedAdam(self.critic_opt, self._critic_pass.grads),
+            )
+        actor_adam, critic_adam = self._adams
+        actor, critic = self._actor_pass, self._critic_pass
+        obs = torch.from_numpy(batch.obs)
+        action = torch.from_numpy(batch.action)
+        reward = torch.from_numpy(batch.reward)
+        next_obs = torch.from_numpy(batch.next_obs)
+        terminated = torch.from_numpy(batch.terminated)
+        n = len(obs)
+
+        y = self.td_target(reward, next_obs, terminated)  # Eq. 4
+
+        # Eq. 4: critic regression onto y, batch statistics.
+        q, cache = critic.forward(obs, action, train=True)
+        q = q.squeeze(-1)
+        critic_loss = F.mse_loss(q, y)
+        critic.backward(((q - y) * (2.0 / n))[:, None], cache)  # d mean((q - y)^2) / dq
+        if cfg.critic_l2 > 0.0:  # d (0.5 c sum W^2) / dW = c W
+            torch._foreach_add_(
+                critic.weight_grads, torch._foreach_mul(critic.weights, cfg.critic_l2)
+            )
+        critic_adam.step()
+
+        # Eq. 5: actor in train mode, the (updated) critic with its running statistics; see
+        # update_reference for why. d(-mean Q)/dQ = -1/n in every row.
+        pi, actor_cache = actor.forward(obs, train=True)
+        q_pi, cache = critic.forward(obs, pi, train=False)
+        actor_loss = -q_pi.mean()
+        actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
+        actor_adam.step()
+        if self._bn_counts:
+            torch._foreach_add_(self._bn_counts, 1)  # num_batches_tracked, as BatchNorm1d does
+
+        self.soft_update_targets(cfg.tau)
+        self.n_updates += 1
+        return {
+            "critic_loss": critic_loss.item(),
+            "actor_loss": actor_loss.item(),
+            "q_mean": q.mean().item(),
+        }
+
+    def update_reference(self, batch: Batch) -> dict[str, float]:
+        """:meth:`update` with autograd and ``Optimizer.step`` (the reference implementation)."""
+        cfg = self.cfg
+        self._adams = None  # zero_grad below drops the .grad buffers the fast path bound
         obs = torch.from_numpy(batch.obs)
         action = torch.from_numpy(batch.action)
         reward = torch.from_numpy(batch.reward)
@@ -214,4 +300,5 @@ class DDPG:
         self.critic_target.load_state_dict(state["critic_target"])
         self.actor_opt.load_state_dict(state["actor_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
+        self._adams = None  # new optimiser state tensors: re-bind the direct Adam steps
         self.n_updates = int(state["n_updates"])

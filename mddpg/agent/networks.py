@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -105,3 +106,78 @@ class Critic(nn.Module):
 def is_normalisation(module: nn.Module) -> bool:
     """True for normalisation layers (their parameters are not perturbed by parameter noise)."""
     return isinstance(module, nn.modules.batchnorm._BatchNorm | nn.LayerNorm | nn.GroupNorm)
+
+
+class FoldedPolicy:
+    """A numpy snapshot of an :class:`Actor` in eval mode, batch norm folded into the Linears.
+
+    Eval-mode batch norm is affine, so ``Linear -> BatchNorm1d`` is one Linear with
+    ``W' = W * s`` (row-wise) and ``b' = (b - running_mean) * s + beta``,
+    ``s = gamma / sqrt(running_var + eps)``. Acting on one state then costs a few numpy matrix-
+    vector products instead of a dozen torch calls. The snapshot (float64) is rebuilt lazily when
+    any parameter or buffer of the actor changed since (tracked with torch's in-place version
+    counters: optimiser steps, ``load_state_dict``, in-place edits, train-mode forwards through
+    the module, which increment ``num_batches_tracked``); :meth:`refresh` forces it.
+
+    Always evaluates the eval-mode policy, whatever ``actor.training`` is. Call it with
+    ``(obs_dim,)`` -> ``(act_dim,)`` or ``(n, obs_dim)`` -> ``(n, act_dim)``, float32 out.
+    """
+
+    def __init__(self, actor: nn.Module) -> None:
+        body, out = getattr(actor, "body", None), getattr(actor, "out", None)
+        ok = isinstance(body, nn.Sequential) and isinstance(out, nn.Linear)
+        ok = ok and hasattr(actor, "action_bound")
+        for block in body if ok else ():
+            kinds = [type(m) for m in block]
+            ok = ok and kinds in ([nn.Linear, nn.ReLU], [nn.Linear, nn.BatchNorm1d, nn.ReLU])
+        if not ok:
+            raise TypeError(
+                "folded_policy needs an Actor-shaped module: .body = Sequential of "
+                "Sequential(Linear, [BatchNorm1d], ReLU), .out = Linear, .action_bound"
+            )
+        self.actor = actor
+        self._tensors = [*actor.parameters(), *actor.buffers()]
+        self._versions: tuple[int, ...] | None = None
+        self.layers: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def refresh(self) -> None:
+        """Rebuild the folded weights from the actor's current tensors."""
+        layers = []
+        with torch.no_grad():
+            for block in self.actor.body:
+                lin = block[0]
+                w = lin.weight.detach().double()
+                b = lin.bias.detach().double()
+                if isinstance(block[1], nn.BatchNorm1d):
+                    bn = block[1]
+                    s = bn.weight.double() / torch.sqrt(bn.running_var.double() + bn.eps)
+                    w = w * s[:, None]
+                    b = (b - bn.running_mean.double()) * s + bn.bias.double()
+                layers.append((w.numpy().T.copy(), b.numpy().copy()))
+            out = self.actor.out
+            layers.append(
+                (out.weight.detach().double().numpy().T.copy(), out.bias.double().numpy().copy())
+            )
+            self.bound = float(self.actor.action_bound)
+        self.layers = layers
+        self._versions = tuple([t._version for t in self._tensors])
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self._versions != tuple([t._version for t in self._tensors]):
+            self.refresh()
+        h = np.asarray(obs, np.float64)
+        *hidden, (w_out, b_out) = self.layers
+        for w, b in hidden:
+            h = h @ w
+            h += b
+            np.maximum(h, 0.0, out=h)
+        h = h @ w_out
+        h += b_out
+        np.tanh(h, out=h)
+        h *= self.bound
+        return h.astype(np.float32)
+
+
+def folded_policy(actor: nn.Module) -> FoldedPolicy:
+    """Fast numpy eval-mode policy of ``actor`` (see :class:`FoldedPolicy`); self-refreshing."""
+    return FoldedPolicy(actor)

@@ -1,0 +1,273 @@
+"""Hand-written forward and backward passes of the actor and the critic (no autograd).
+
+A batch-64 update of 64-wide networks spends most of its time in PyTorch's per-call overhead
+(``nn.Module`` calls, graph building, the autograd engine, ``Optimizer.step`` bookkeeping), not in
+arithmetic. These classes run the same arithmetic as plain tensor ops on the modules' own
+parameter tensors, and call the same ATen kernels autograd calls, in the same order, so the
+gradients equal autograd's (``tests/agent/test_backprop.py`` compares whole updates).
+
+For one hidden block ``z = x W^T + b``, ``h = BN(z)``, ``a = relu(h)`` (batch of n):
+
+    dh = da * [a > 0]                                                    (threshold_backward)
+    BN, train:  dz = gamma invstd / n * (n dh - sum dh - xhat sum(dh xhat)),
+                dgamma = sum(dh xhat), dbeta = sum(dh)          (native_batch_norm_backward)
+    BN, eval:   dz = dh gamma / sqrt(running_var + eps)
+    dW = dz^T x,   db = sum_n dz,   dx = dz W
+
+Train-mode forwards update the running statistics exactly as ``nn.BatchNorm1d`` does (same
+kernel: momentum, unbiased variance); the caller increments ``num_batches_tracked``.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from mddpg.agent.networks import Actor, Critic
+
+_relu_backward = torch.ops.aten.threshold_backward.default
+_bn_backward = torch.ops.aten.native_batch_norm_backward.default
+_tanh_backward = torch.ops.aten.tanh_backward.default
+_GRAD_MASK = [True, True, True]
+_INPUT_MASK = [True, False, False]
+
+
+class _Dense:
+    """Tensors of one ``Linear -> [BatchNorm1d] -> ReLU`` block (detached aliases) and its grads.
+
+    The aliases share storage with the module's parameters and buffers, so optimiser steps and
+    ``load_state_dict`` (both in place) are seen without re-binding.
+    """
+
+    def __init__(self, block: nn.Sequential) -> None:
+        lin = block[0]
+        if not isinstance(lin, nn.Linear) or not isinstance(block[-1], nn.ReLU):
+            raise TypeError(f"expected Linear -> [BatchNorm1d] -> ReLU, got {block}")
+        self.w = lin.weight.detach()
+        self.wt = self.w.t()
+        self.b = lin.bias.detach()
+        self.gw = torch.zeros_like(self.w)
+        self.gb = torch.zeros_like(self.b)
+        self.grads = {lin.weight: self.gw, lin.bias: self.gb}
+        bn = block[1] if len(block) == 3 else None
+        self.bn = bn is not None
+        if bn is not None:
+            if not (isinstance(bn, nn.BatchNorm1d) and bn.affine and bn.track_running_stats):
+                raise TypeError(f"expected an affine BatchNorm1d with running stats, got {bn}")
+            if bn.momentum is None:
+                raise TypeError("BatchNorm1d with momentum=None (cumulative average) unsupported")
+            self.g, self.beta = bn.weight.detach(), bn.bias.detach()
+            self.mean, self.var = bn.running_mean, bn.running_var
+            self.count = bn.num_batches_tracked
+            self.momentum, self.eps = float(bn.momentum), float(bn.eps)
+            self.gg = torch.zeros_like(self.g)
+            self.gbeta = torch.zeros_like(self.beta)
+            self.grads.update({bn.weight: self.gg, bn.bias: self.gbeta})
+
+    def forward(self, x: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        """(n, in) -> (n, out) relu output and what the backward pass needs."""
+        z = torch.addmm(self.b, x, self.wt)
+        if not self.bn:
+            a = z.relu_()
+            return a, (x, a, None, None, None)
+        if train:
+            h, mu, invstd = torch.native_batch_norm(
+                z, self.g, self.beta, self.mean, self.var, True, self.momentum, self.eps
+            )
+        else:
+            h, mu, invstd = torch.native_batch_norm(
+                z, self.g, self.beta, self.mean, self.var, False, self.momentum, self.eps
+            )
+        a = h.relu_()
+        return a, (x, a, z, mu, invstd)
+
+    def backward(self, da: Tensor, cache: tuple, train: bool, need_dx: bool) -> Tensor | None:
+        """Gradient w.r.t. the block's input; in train mode also writes the parameter grads.
+
+        Train mode: BN with the batch statistics; BN grads are returned to the caller through
+        ``self._bn_grads`` (copied in one fused op per network). Eval mode: running statistics,
+        no parameter grads (the actor loss differentiates the critic only w.r.t. its input).
+        """
+        x, a, z, mu, invstd = cache
+        dz = _relu_backward(da, a, 0)
+        if self.bn:
+            if train:
+                dz, dg, dbeta = _bn_backward(
+                    dz, z, self.g, self.mean, self.var, mu, invstd, True, self.eps, _GRAD_MASK
+                )
+                self._bn_grads = (dg, dbeta)
+            else:
+                dz = _bn_backward(
+                    dz, z, self.g, self.mean, self.var, None, None, False, self.eps, _INPUT_MASK
+                )[0]
+        if train:
+            torch.mm(dz.t(), x, out=self.gw)
+            torch.sum(dz, 0, out=self.gb)
+        return torch.mm(dz, self.w) if need_dx else None
+
+
+def _grad_list(module: nn.Module, blocks: list[_Dense], out: nn.Linear, gw: Tensor, gb: Tensor):
+    grads = {out.weight: gw, out.bias: gb}
+    for blk in blocks:
+        grads.update(blk.grads)
+    return [grads[p] for p in module.parameters()]
+
+
+class ActorPass:
+    """pi(s) = b tanh(W_out a_L + b_out) of :class:`Actor`, forward and backward by hand."""
+
+    def __init__(self, actor: Actor) -> None:
+        self.blocks = [_Dense(blk) for blk in actor.body]
+        self.w_out = actor.out.weight.detach()
+        self.wt_out = self.w_out.t()
+        self.b_out = actor.out.bias.detach()
+        self.bound = actor.action_bound
+        self.gw_out = torch.zeros_like(self.w_out)
+        self.gb_out = torch.zeros_like(self.b_out)
+        self.params = list(actor.parameters())
+        self.grads = _grad_list(actor, self.blocks, actor.out, self.gw_out, self.gb_out)
+        self.counts = [b.count for b in self.blocks if b.bn]
+        self._bn_grad_bufs = [g for b in self.blocks if b.bn for g in (b.gg, b.gbeta)]
+
+    def forward(self, obs: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        """(n, obs_dim) -> (n, act_dim) actions in [-b, b]; ``train``: batch statistics."""
+        h, caches = obs, []
+        for blk in self.blocks:
+            h, c = blk.forward(h, train)
+            caches.append(c)
+        t = torch.tanh(torch.addmm(self.b_out, h, self.wt_out))
+        return self.bound * t, (h, t, caches)
+
+    def backward(self, dpi: Tensor, cache: tuple) -> None:
+        """Write d loss / d theta into ``self.grads`` given ``dpi`` = d loss / d pi (train mode)."""
+        h, t, caches = cache
+        du = _tanh_backward(dpi * self.bound, t)
+        torch.mm(du.t(), h, out=self.gw_out)
+        torch.sum(du, 0, out=self.gb_out)
+        da = torch.mm(du, self.w_out)
+        for i in range(len(self.blocks) - 1, -1, -1):
+            da = self.blocks[i].backward(da, caches[i], True, need_dx=i > 0)
+        if self._bn_grad_bufs:
+            torch._foreach_copy_(
+                self._bn_grad_bufs, [g for b in self.blocks if b.bn for g in b._bn_grads]
+            )
+
+
+class CriticPass:
+    """Q(s, a) of :class:`Critic`, forward and backward by hand."""
+
+    def __init__(self, critic: Critic) -> None:
+        self.state = _Dense(critic.state_branch)
+        self.action = _Dense(critic.action_branch)
+        self.body = [_Dense(blk) for blk in critic.body]
+        self.blocks = [self.state, self.action, *self.body]
+        self.split = self.state.w.shape[0]
+        self.w_out = critic.out.weight.detach()
+        self.wt_out = self.w_out.t()
+        self.b_out = critic.out.bias.detach()
+        self.gw_out = torch.zeros_like(self.w_out)
+        self.gb_out = torch.zeros_like(self.b_out)
+        self.params = list(critic.parameters())
+        self.grads = _grad_list(critic, self.blocks, critic.out, self.gw_out, self.gb_out)
+        self.weights = [b.w for b in self.blocks] + [self.w_out]
+        self.weight_grads = [b.gw for b in self.blocks] + [self.gw_out]
+        self.counts = [b.count for b in self.blocks if b.bn]
+        self._bn_grad_bufs = [g for b in self.blocks if b.bn for g in (b.gg, b.gbeta)]
+
+    def forward(self, obs: Tensor, action: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        """(n, obs_dim), (n, act_dim) -> (n, 1); ``train``: batch statistics."""
+        hs, cs = self.state.forward(obs, train)
+        ha, ca = self.action.forward(action, train)
+        h = torch.cat((hs, ha), dim=-1)
+        caches = [cs, ca]
+        for blk in self.body:
+            h, c = blk.forward(h, train)
+            caches.append(c)
+        return torch.addmm(self.b_out, h, self.wt_out), (h, caches)
+
+    def backward(self, dq: Tensor, cache: tuple) -> None:
+        """Train mode: write d loss / d theta into ``self.grads`` given (n, 1) ``dq``."""
+        h, caches = cache
+        torch.mm(dq.t(), h, out=self.gw_out)
+        torch.sum(dq, 0, out=self.gb_out)
+        dh = self._body_backward(torch.mm(dq, self.w_out), caches, True)
+        self.state.backward(dh[:, : self.split], caches[0], True, need_dx=False)
+        self.action.backward(dh[:, self.split :], caches[1], True, need_dx=False)
+        if self._bn_grad_bufs:
+            torch._foreach_copy_(
+                self._bn_grad_bufs, [g for b in self.blocks if b.bn for g in b._bn_grads]
+            )
+
+    def action_grad(self, dq: float, cache: tuple) -> Tensor:
+        """Eval mode: d loss / d action for d loss / d Q = ``dq`` in every row; (n, act_dim)."""
+        _, caches = cache
+        dh = self._body_backward(self.w_out * dq, caches, False)
+        return self.action.backward(dh[:, self.split :], caches[1], False, need_dx=True)
+
+    def _body_backward(self, dh: Tensor, caches: list[tuple], train: bool) -> Tensor:
+        for i in range(len(self.body) - 1, -1, -1):
+            dh = self.body[i].backward(dh, caches[i + 2], train, need_dx=True)
+        return dh
+
+
+class FusedAdam:
+    """``opt.step()`` of a single-group fused Adam without its per-call Python bookkeeping.
+
+    Calls the same kernel with the optimiser's own state tensors (created here exactly as
+    ``Adam`` would on its first step), so ``opt.state_dict()`` stays valid. Points each
+    parameter's ``.grad`` at ``grads``. Falls back to ``opt.step()`` for a non-fused or
+    otherwise unusual optimiser. Re-create it after ``opt.load_state_dict`` (new state tensors).
+    """
+
+    def __init__(self, opt: torch.optim.Adam, grads: list[Tensor]) -> None:
+        self.opt = opt
+        (group,) = opt.param_groups
+        self.group = group
+        self.params = list(group["params"])
+        self.grads = grads
+        for p, g in zip(self.params, grads, strict=True):
+            p.grad = g
+        self.fast = bool(
+            group.get("fused")
+            and not group["amsgrad"]
+            and not group["capturable"]
+            and not group["differentiable"]
+            and not group.get("decoupled_weight_decay", False)
+            and not torch.is_tensor(group["lr"])
+        )
+        if not self.fast:
+            return
+        for p in self.params:
+            state = opt.state[p]
+            if len(state) == 0:
+                state["step"] = torch.zeros((), dtype=torch.float32, device=p.device)
+                state["exp_avg"] = torch.zeros_like(p, memory_format=torch.preserve_format)
+                state["exp_avg_sq"] = torch.zeros_like(p, memory_format=torch.preserve_format)
+        self.steps = [opt.state[p]["step"] for p in self.params]
+        self.exp_avgs = [opt.state[p]["exp_avg"] for p in self.params]
+        self.exp_avg_sqs = [opt.state[p]["exp_avg_sq"] for p in self.params]
+
+    def step(self) -> None:
+        if not self.fast:
+            self.opt.step()
+            return
+        g = self.group
+        beta1, beta2 = g["betas"]
+        torch._foreach_add_(self.steps, 1)
+        torch._fused_adam_(
+            self.params,
+            self.grads,
+            self.exp_avgs,
+            self.exp_avg_sqs,
+            [],
+            self.steps,
+            amsgrad=False,
+            lr=g["lr"],
+            beta1=beta1,
+            beta2=beta2,
+            weight_decay=g["weight_decay"],
+            eps=g["eps"],
+            maximize=g["maximize"],
+            grad_scale=None,
+            found_inf=None,
+        )
