@@ -45,6 +45,7 @@ from mddpg.control import load_controller
 from mddpg.envs import load_task
 from mddpg.evaluate import evaluate_policies, format_summary, write_results, zero_policy
 from mddpg.exploration import StepFeedback, make_exploration
+from mddpg.exploration.explorer import STAT_KEYS
 from mddpg.fuzzy import load_rule_system
 from mddpg.registration import make_env
 from mddpg.rewards import make_reward
@@ -62,15 +63,7 @@ METRIC_COLUMNS = (
     "peak_force",
     "peak_moment",
     "final_depth",
-    "ou_sigma",
-    "ou_mu_z",
-    "d_s",
-    "dr",
-    "param_sigma",
-    "d_p",
-    "delta",
-    "r_m",
-    "r_avg",
+    *STAT_KEYS,
     "critic_loss",
     "actor_loss",
     "updates",

@@ -16,7 +16,6 @@ towards the goal, mm, positive = deeper), ``success``, ``failed``, ``reason`` (`
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -24,7 +23,6 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from mddpg.envs.config import TaskConfig
-from mddpg.envs.contact import SCALAR, peg_contact, rotation
 from mddpg.envs.sim import (
     REASONS,
     ActionMap,
@@ -33,6 +31,7 @@ from mddpg.envs.sim import (
     RewardFn,
     StepData,
     forces_batch,
+    forces_one,
     sample_start,
 )
 
@@ -131,27 +130,8 @@ class PegInHoleEnv(_Common, gym.Env):
             ex = [e + n * s for e, n, s in zip(ex, z, self._act_std, strict=True)]
         pose = [p + e for p, e in zip(self.pose, ex, strict=True)]
         self.pose = pose
-        px, py, pz, ox, oy, oz = pose
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(
-            SCALAR, ox, oy, oz, math.cos, math.sin
-        )
-        vu = ex[0] * r02 + ex[1] * r12 + ex[2] * r22
-        fx = fy = fz = mx = my = mz = 0.0
-        depths = []
-        for g in self.geom.pegs:
-            qx, qy, h = g.qx, g.qy, g.h
-            lx = r00 * qx + r01 * qy - r02 * h
-            ly = r10 * qx + r11 * qy - r12 * h
-            lz = r20 * qx + r21 * qy - r22 * h
-            o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu)
-            fx += o[0]
-            fy += o[1]
-            fz += o[2]
-            mx += o[3]
-            my += o[4]
-            mz += o[5]
-            depths.append(o[6])
-        fm = self._measure([fx, fy, fz, mx, my, mz])
+        raw, depths = forces_one(self.geom, pose, ex)
+        fm = self._measure(raw)
         self.fm = fm
         self.steps += 1
         prev_f, prev_m = self.f_max, self.m_max

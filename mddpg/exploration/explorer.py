@@ -43,7 +43,7 @@ from mddpg.exploration.param_noise import AdaptiveParamSigma, PerturbedActor
 
 KINDS = ("none", "ou", "param", "feedback_ou", "feedback_param", "feedback")
 
-_STAT_KEYS = ("ou_sigma", "ou_mu_z", "d_s", "dr", "param_sigma", "d_p", "delta", "r_m", "r_avg")
+STAT_KEYS = ("ou_sigma", "ou_mu_z", "d_s", "dr", "param_sigma", "d_p", "delta", "r_m", "r_avg")
 
 
 class Explorer:
@@ -149,7 +149,7 @@ class Explorer:
     def stats(self) -> dict[str, float]:
         """Always the same keys (NaN where a part is absent): ou_sigma, ou_mu_z, d_s, dr,
         param_sigma, d_p, delta (threshold of Eq. 17), r_m, r_avg."""
-        out = dict.fromkeys(_STAT_KEYS, math.nan)
+        out = dict.fromkeys(STAT_KEYS, math.nan)
         if self.noise is not None:
             out["ou_sigma"] = self.noise.sigma
             out["ou_mu_z"] = float(self.noise.mu[2])
