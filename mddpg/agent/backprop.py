@@ -237,12 +237,19 @@ class FusedAdam:
         )
         if not self.fast:
             return
-        for p in self.params:
+        # The step counts become 0-d views of one vector, so one add_ advances them all (a
+        # foreach add over 0-d tensors costs ~1.3 us per tensor here); Adam's own step() still
+        # works on them.
+        self._counts = torch.zeros(len(self.params), dtype=torch.float32)
+        for i, p in enumerate(self.params):
             state = opt.state[p]
-            if len(state) == 0:
-                state["step"] = torch.zeros((), dtype=torch.float32, device=p.device)
+            if len(state) == 0:  # as Adam's first step would create it (same key order)
+                state["step"] = self._counts[i]
                 state["exp_avg"] = torch.zeros_like(p, memory_format=torch.preserve_format)
                 state["exp_avg_sq"] = torch.zeros_like(p, memory_format=torch.preserve_format)
+            else:
+                self._counts[i] = state["step"]
+                state["step"] = self._counts[i]
         self.steps = [opt.state[p]["step"] for p in self.params]
         self.exp_avgs = [opt.state[p]["exp_avg"] for p in self.params]
         self.exp_avg_sqs = [opt.state[p]["exp_avg_sq"] for p in self.params]
@@ -253,7 +260,7 @@ class FusedAdam:
             return
         g = self.group
         beta1, beta2 = g["betas"]
-        torch._foreach_add_(self.steps, 1)
+        self._counts.add_(1)
         torch._fused_adam_(
             self.params,
             self.grads,
