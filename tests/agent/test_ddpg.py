@@ -224,3 +224,17 @@ def test_actor_learns_a_common_shift():
         agent.update(batch)
     after = agent.act(obs_pool)[:, 2].mean()
     assert after > before + 0.1  # b = 0.2: most of the way to the bound
+
+
+def test_fast_act_follows_updates_and_loads():
+    agent = DDPG(seed=4)
+    obs = np.random.default_rng(3).uniform(-1, 1, (20, 12)).astype(np.float32)
+    np.testing.assert_allclose(agent.act(obs), agent.act_reference(obs), rtol=0, atol=1e-6)
+    buf = _buffer()
+    for i in range(3):
+        agent.update(buf.sample(64, np.random.default_rng(i)))
+        np.testing.assert_allclose(agent.act(obs), agent.act_reference(obs), rtol=0, atol=1e-6)
+    other = DDPG(seed=5)
+    other.load_state_dict(agent.state_dict())
+    np.testing.assert_allclose(other.act(obs), agent.act(obs), rtol=0, atol=0)
+    np.testing.assert_allclose(other.act(obs[0]), other.act_reference(obs[0]), atol=1e-6)
