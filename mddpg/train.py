@@ -40,6 +40,7 @@ import torch
 from omegaconf import DictConfig
 
 from mddpg.agent import DDPG, BoundsNormalizer, DDPGConfig, NetworkConfig, ReplayBuffer
+from mddpg.agent.networks import folded_policy
 from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
 from mddpg.control import load_controller
 from mddpg.envs import load_task
@@ -180,6 +181,7 @@ def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> P
         action_bound=controller.b,
         gamma=float(a["gamma"]),
         rng=np.random.default_rng(rngs[0]),
+        snapshot=folded_policy,
     )
     normalize = BoundsNormalizer(np.asarray(task.obs_low), np.asarray(task.obs_high))
     return Parts(env, reward, agent, replay, explorer, normalize, np.random.default_rng(rngs[1]))

@@ -60,6 +60,16 @@ class ReplayBuffer:
         terminated: bool | np.ndarray,
     ) -> None:
         """Store one transition (obs of shape (obs_dim,)) or a batch (obs of shape (n, obs_dim))."""
+        if np.ndim(obs) == 1:  # one transition: write in place, no index arrays
+            i = self._pos
+            self.obs[i] = obs
+            self.action[i] = action
+            self.reward[i] = reward
+            self.next_obs[i] = next_obs
+            self.terminated[i] = terminated
+            self._pos = (i + 1) % self.capacity
+            self._size = min(self._size + 1, self.capacity)
+            return
         obs = np.asarray(obs, np.float32)
         if obs.ndim == 1:
             obs, next_obs = obs[None], np.asarray(next_obs, np.float32)[None]

@@ -25,7 +25,7 @@ The loop calls the same methods for every kind (unused signals are ignored)::
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -58,6 +58,8 @@ class Explorer:
         noise_rule: feedback rule for the OU noise (needs ``noise``), or None.
         perturbed: perturbed actor for parameter noise, or None.
         param_rule: sigma rule of the parameter noise (needs ``perturbed``), or None.
+        fast_policy: a numpy stand-in for ``actor`` in eval mode (it must follow the actor's
+            updates), used for acting without parameter noise; None uses the torch module.
     """
 
     def __init__(
@@ -69,6 +71,7 @@ class Explorer:
         noise_rule: ActionNoiseFeedback | None = None,
         perturbed: PerturbedActor | None = None,
         param_rule: AdaptiveParamSigma | None = None,
+        fast_policy: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         if (noise_rule is not None and noise is None) or (
             (perturbed is None) != (param_rule is None)
@@ -81,6 +84,7 @@ class Explorer:
         self.noise_rule = noise_rule
         self.perturbed = perturbed
         self.param_rule = param_rule
+        self.fast_policy = fast_policy
         self.d_p = math.nan
         if perturbed is not None and param_rule is not None:
             perturbed.perturb(param_rule.sigma)
@@ -89,6 +93,8 @@ class Explorer:
     def _policy(self, obs: np.ndarray) -> np.ndarray:
         if self.perturbed is not None:
             return self.perturbed.act(obs)
+        if self.fast_policy is not None:
+            return self.fast_policy(obs)
         x = torch.as_tensor(obs, dtype=torch.float32)[None]
         was_training = self.actor.training
         if was_training:
@@ -189,6 +195,7 @@ def make_exploration(
     rng: np.random.Generator,
     torch_generator: torch.Generator | None = None,
     act_dim: int = 6,
+    snapshot: Callable[[nn.Module], Callable[[np.ndarray], np.ndarray]] | None = None,
 ) -> Explorer:
     """Build the explorer of ``kind`` (one of :data:`KINDS`).
 
@@ -202,6 +209,8 @@ def make_exploration(
             in ``state_dict``).
         torch_generator: generator for the weight noise; by default one seeded from ``rng``.
         act_dim: action dimension.
+        snapshot: optional fast numpy stand-in builder for the perturbed actor (the training loop
+            passes ``mddpg.agent.networks.folded_policy``); None keeps the torch forward.
     """
     if kind not in KINDS:
         import difflib
@@ -219,6 +228,7 @@ def make_exploration(
     if kind in ("param", "feedback_param", "feedback"):
         if torch_generator is None:
             torch_generator = torch.Generator().manual_seed(int(rng.integers(2**62)))
-        perturbed = PerturbedActor(actor, torch_generator)
+        perturbed = PerturbedActor(actor, torch_generator, snapshot)
         param_rule = AdaptiveParamSigma(pn) if kind == "param" else FeedbackParamSigma(pn, gamma)
-    return Explorer(kind, actor, action_bound, noise, noise_rule, perturbed, param_rule)
+    fast = snapshot(actor) if snapshot is not None and perturbed is None else None
+    return Explorer(kind, actor, action_bound, noise, noise_rule, perturbed, param_rule, fast)

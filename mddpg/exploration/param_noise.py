@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -38,11 +39,19 @@ class PerturbedActor:
         generator: torch generator for the weight noise.
     """
 
-    def __init__(self, actor: nn.Module, generator: torch.Generator) -> None:
+    def __init__(
+        self,
+        actor: nn.Module,
+        generator: torch.Generator,
+        snapshot: Callable[[nn.Module], Callable[[np.ndarray], np.ndarray]] | None = None,
+    ) -> None:
         self.actor = actor
         self.perturbed = copy.deepcopy(actor).requires_grad_(False).eval()
         self.generator = generator
         self._params = _perturbable(self.perturbed)
+        # a fast numpy stand-in for the perturbed module (e.g. mddpg.agent.networks.
+        # folded_policy, which must follow in-place changes of the module), else torch
+        self._policy = snapshot(self.perturbed) if snapshot is not None else self._torch_act
 
     @torch.no_grad()
     def perturb(self, sigma: float) -> None:
@@ -51,9 +60,12 @@ class PerturbedActor:
         for p in self._params:
             p.add_(torch.randn(p.shape, generator=self.generator), alpha=sigma)
 
-    @torch.inference_mode()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """pi_tilde(s): (obs_dim,) -> (act_dim,) or (n, obs_dim) -> (n, act_dim)."""
+        """pi_tilde(s): (obs_dim,) -> (act_dim,) or (n, obs_dim) -> (n, act_dim); eval mode."""
+        return self._policy(obs)
+
+    @torch.inference_mode()
+    def _torch_act(self, obs: np.ndarray) -> np.ndarray:
         x = torch.as_tensor(obs, dtype=torch.float32)
         if x.ndim == 1:
             return self.perturbed(x[None])[0].numpy()

@@ -194,11 +194,12 @@ class RuleSystem:
     out_of_range: str = "clamp"
     source: str = "<mapping>"
     description: str = ""
+    inputs: tuple[str, ...] = field(init=False)
+    """Crisp input names (variables no set produces), in the order the table declares them."""
 
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        """Crisp input names, in the order the table declares them."""
-        return tuple(name for name in self.variables if name not in self.sets)
+    def __post_init__(self) -> None:
+        names = tuple(name for name in self.variables if name not in self.sets)
+        object.__setattr__(self, "inputs", names)
 
     @property
     def n_rules(self) -> int:
