@@ -319,7 +319,7 @@ def run_episode(parts: Parts, seed: int, wants_feedback: bool) -> dict[str, Any]
     explorer.reset_episode()
     rewards: list[float] = []
     peak_f, peak_m, depth = info["f_max"], info["m_max"], info["depth"]
-    goal = env.task.goal_depth
+    goal, k_max = env.task.goal_depth, env.task.k_max
     while True:
         a = explorer.act(s)
         obs, r, terminated, truncated, info = env.step(a)
@@ -328,7 +328,7 @@ def run_episode(parts: Parts, seed: int, wants_feedback: bool) -> dict[str, Any]
         if wants_feedback:  # Eq. 12: r_t against the expert's reward estimated from step t-1
             a_e, a_bar = np.asarray(info["expert_action"]), np.asarray(info["executed_action"])
             dz_e = -float(a_e[2])
-            r_t = float(reward.at(info["depth"], info["dz"], info["f_max"], info["m_max"], goal))
+            r_t = reward.step_part(r, info["success"], info["steps"], k_max, info["failed"])
             r_e = float(reward.at(depth + dz_e, dz_e, info["prev_f_max"], info["prev_m_max"], goal))
             explorer.after_step(StepFeedback(a_e, a_bar, r_t, r_e))
         rewards.append(float(r))
@@ -340,7 +340,6 @@ def run_episode(parts: Parts, seed: int, wants_feedback: bool) -> dict[str, Any]
         s = s_next
         if terminated or truncated:
             break
-    k_max = env.task.k_max
     r1 = 1.0 - info["steps"] / k_max if info["success"] else 0.0
     batch = parts.agent.cfg.batch_size
     obs_batch = (

@@ -30,7 +30,6 @@ from mddpg.envs.sim import (
     Geometry,
     RewardFn,
     StepData,
-    forces_batch,
     forces_one,
     sample_start,
 )
@@ -109,13 +108,13 @@ class PegInHoleEnv(_Common, gym.Env):
         p = sample_start(
             self.task, self.geom, self.np_random, 1, options.get("start"), options.get("pose")
         )
-        fm, depths = forces_batch(self.geom, p)
         self.pose = p[0].tolist()
-        self.fm = self._measure(fm[0].tolist())
+        raw, depths = forces_one(self.geom, self.pose)
+        self.fm = self._measure(raw)
         self.steps = 0
         self.f_max = max(abs(self.fm[0]), abs(self.fm[1]), abs(self.fm[2]))
         self.m_max = max(abs(self.fm[3]), abs(self.fm[4]), abs(self.fm[5]))
-        info = {"depth": float(depths[0].min()), "f_max": self.f_max, "m_max": self.m_max}
+        info = {"depth": float(min(depths)), "f_max": self.f_max, "m_max": self.m_max}
         return np.array(self.pose + self.fm), info
 
     def step(self, action):

@@ -210,7 +210,10 @@ def sample_start(
         m = todo.size
         p = base + rng.uniform(-1.0, 1.0, size=(m, 6)) * lim
         p[:, 2] -= rng.uniform(task.start_depth[0], task.start_depth[1], size=m)
-        fm, _ = forces_batch(geom, p)
+        if m == 1:  # one environment: the scalar path is ~10x faster and gives the same values
+            fm = np.array([forces_one(geom, p[0].tolist())[0]])
+        else:
+            fm, _ = forces_batch(geom, p)
         f = np.abs(fm[:, :3]).max(axis=1)
         mm = np.abs(fm[:, 3:]).max(axis=1)
         ok = (f >= task.start_min_force) & (f < task.max_force) & (mm < task.max_moment)

@@ -49,6 +49,9 @@ class PerturbedActor:
         self.perturbed = copy.deepcopy(actor).requires_grad_(False).eval()
         self.generator = generator
         self._params = _perturbable(self.perturbed)
+        # every parameter and buffer of the copy, paired with the actor's (same module order)
+        self._targets = [*self.perturbed.parameters(), *self.perturbed.buffers()]
+        self._sources = [*actor.parameters(), *actor.buffers()]
         # a fast numpy stand-in for the perturbed module (e.g. mddpg.agent.networks.
         # folded_policy, which must follow in-place changes of the module), else torch
         self._policy = snapshot(self.perturbed) if snapshot is not None else self._torch_act
@@ -56,7 +59,7 @@ class PerturbedActor:
     @torch.no_grad()
     def perturb(self, sigma: float) -> None:
         """pi_tilde <- pi with theta + N(0, sigma^2 I) on all non-normalisation parameters."""
-        self.perturbed.load_state_dict(self.actor.state_dict())
+        torch._foreach_copy_(self._targets, self._sources)  # = load_state_dict, much faster
         for p in self._params:
             p.add_(torch.randn(p.shape, generator=self.generator), alpha=sigma)
 

@@ -220,6 +220,11 @@ class RuleSystem:
             return np.full(scalar_shape, values[self.output])
         return self.evaluate_all(inputs)[self.output]
 
+    def evaluate_point(self, inputs: Mapping[str, float]) -> float:
+        """Final output at one point given as numbers, as a Python float (the fastest call)."""
+        self._check_names(inputs)
+        return self._evaluate_scalar({n: float(inputs[n]) for n in self.inputs})[self.output]
+
     def evaluate_all(self, inputs: Mapping[str, object]) -> dict[str, np.ndarray]:
         """Every set's output, keyed by set name, each of the broadcast shape of the inputs."""
         self._check_names(inputs)

@@ -39,6 +39,16 @@ class StepReward:
     def at(self, depth: Any, dz: Any, f_max: Any, m_max: Any, goal_depth: float) -> np.ndarray:
         raise NotImplementedError
 
+    def step_part(self, total: float, success: bool, steps: int, k_max: int, failed: bool) -> float:
+        """The per-step term ``at(...)`` of a reward ``total`` returned by :meth:`__call__`
+        (removes r1 and the failure penalty again), without evaluating the table once more."""
+        r = float(total)
+        if self.use_success_bonus and success:
+            r -= 1.0 - steps / k_max
+        if self.failure_penalty and failed:
+            r += self.failure_penalty
+        return r
+
     def __call__(self, step: StepData) -> np.ndarray:
         r = np.asarray(
             self.at(step.depth, step.dz, step.f_max, step.m_max, step.goal_depth), dtype=float

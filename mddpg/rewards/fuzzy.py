@@ -39,4 +39,7 @@ class FuzzyReward(StepReward):
             )
 
     def at(self, depth: Any, dz: Any, f_max: Any, m_max: Any, goal_depth: float) -> np.ndarray:
-        return self.system.evaluate({"depth": depth, "dz": dz, "force": f_max, "moment": m_max})
+        values = {"depth": depth, "dz": dz, "force": f_max, "moment": m_max}
+        if all(type(v) is float for v in values.values()):  # one point: the fastest path
+            return np.float64(self.system.evaluate_point(values))
+        return self.system.evaluate(values)

@@ -418,3 +418,20 @@ def test_size_one_arrays_do_not_warn() -> None:
         warnings.simplefilter("error", DeprecationWarning)
         out = system.evaluate({"depth": np.array([1.0]), "dz": 0.5, "force": 3.0, "moment": 1.0})
     assert out.shape == (1,)
+
+
+def test_evaluate_point_equals_evaluate() -> None:
+    from mddpg.config import RULES_DIR
+
+    system = load_rule_system(RULES_DIR / "reward" / "paper.yaml")
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        point = {
+            "depth": rng.uniform(-5, 45),
+            "dz": rng.uniform(0, 3),
+            "force": rng.uniform(0, 120),
+            "moment": rng.uniform(0, 6),
+        }
+        assert system.evaluate_point(point) == float(system.evaluate(point))
+    with pytest.raises(ValueError, match="missing input"):
+        system.evaluate_point({"depth": 1.0})

@@ -108,3 +108,23 @@ def test_make_reward_from_config() -> None:
         make_reward({"kind": "time", "sucess_bonus": True})
     with pytest.raises(RewardConfigError, match="needs a rule table"):
         make_reward({"kind": "fuzzy"})
+
+
+@pytest.mark.parametrize("bonus,penalty", [(True, 0.0), (False, 0.0), (True, 1.5)])
+def test_step_part_recovers_the_per_step_term(bonus: bool, penalty: float) -> None:
+    rew = FuzzyReward(PAPER, use_success_bonus=bonus, failure_penalty=penalty)
+    for success, failed, steps in ((True, False, 18), (False, True, 3), (False, False, 9)):
+        s = step(
+            [41.0 if success else 12.0],
+            [2.1],
+            [30.0],
+            [0.8],
+            success=success,
+            failed=failed,
+            steps=steps,
+        )
+        total = float(rew(s)[0])
+        part = rew.step_part(total, success, steps, 50, failed)
+        assert part == pytest.approx(
+            float(rew.at(s.depth, s.dz, s.f_max, s.m_max, 40.0)[0]), abs=1e-12
+        )
