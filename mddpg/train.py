@@ -17,7 +17,7 @@ Order of one run (the paper's simulation schedule, Section V-B)::
 ``metrics.csv`` has one row per episode; ``critic_loss``/``actor_loss`` are the means over the
 updates that followed that episode (NaN where none did).
 
-Files in the run folder: ``metrics.csv``, ``checkpoint.pt``, ``config_summary.txt``,
+Files in the run folder: ``metrics.csv``, ``curves.png``, ``checkpoint.pt``, ``config_summary.txt``,
 ``eval_*`` (episodes, summary, force traces), ``tb/`` (TensorBoard), Hydra's ``.hydra/``.
 """
 
@@ -437,6 +437,9 @@ def train(
         bar.close()
         metrics.close()
     log.info("trained %d episodes in %.1f s", episodes - start, time.perf_counter() - began)
+    from mddpg.analysis.curves import load_metrics, plot_run
+
+    plot_run(load_metrics(out_dir / METRICS), out_dir / "curves.png", title=str(out_dir))
     return final_evaluation(parts, cfg, out_dir)
 
 

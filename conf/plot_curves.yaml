@@ -1,0 +1,13 @@
+# mddpg-plot-curves: learning curves of runs and sweeps (see mddpg/analysis/plot_curves.py)
+runs: null          # list of run folders and/or folders containing runs (a sweep)
+window: 50          # episodes of the rolling mean
+pool: [seed]        # overrides that do not split groups: runs differing only in these are pooled
+each: true          # also one panel figure per run
+
+hydra:
+  searchpath:
+    - file://${mddpg_root:}
+  job:
+    chdir: false
+  run:
+    dir: outputs/plot_curves/${now:%Y-%m-%d_%H-%M-%S-%f}
