@@ -3,6 +3,7 @@
 #   mddpg-train task=single_peg reward=time exploration=ou seed=3 train.episodes=300
 #   mddpg-train train.updates_every=1 train.updates=50 # the robot's schedule: 50 updates per episode
 #   mddpg-train rules/reward@reward_rules=authors_code rules/controller@controller=authors_code
+#   mddpg-train exp=authors_code                       # the authors' code as one experiment
 #   mddpg-train -m seed=0,1,2,3,4                      # a sweep (multirun)
 #   mddpg-train resume=outputs/train/<run folder> train.episodes=2000
 defaults:
@@ -13,6 +14,7 @@ defaults:
   - /rules/controller@controller: paper_sim
   - /rules/exploration@exploration_rules: paper
   - _self_
+  - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
 
 seed: 0
 resume: null                 # a run folder to continue (its checkpoint.pt)

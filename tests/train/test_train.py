@@ -142,3 +142,14 @@ def test_episode_seeds_do_not_depend_on_the_split() -> None:
     assert len(set(seeds)) == 100
     assert seeds[37] == episode_seed(0, 37) != episode_seed(1, 37)
     assert np.all(np.array(seeds) >= 0)
+
+
+def test_experiments_compose() -> None:
+    cfg = composed(["exp=authors_code"])
+    assert cfg["task"]["name"] == "dual_peg_authors"
+    assert cfg["controller"]["kp"]["x"] == 0.0008
+    assert cfg["reward_rules"]["sets"]["reward"]["and"] == "min"
+    assert cfg["agent"]["critic_l2"] == 0.01
+    robot = composed(["exp=robot", "train.episodes=7"])
+    assert robot["train"]["updates_every"] == 1 and robot["train"]["episodes"] == 7
+    assert robot["controller"]["f_ref"]["z"] == 70.0
