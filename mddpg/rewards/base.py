@@ -50,9 +50,19 @@ class StepReward:
         return r
 
     def __call__(self, step: StepData) -> np.ndarray:
-        r = np.asarray(
-            self.at(step.depth, step.dz, step.f_max, step.m_max, step.goal_depth), dtype=float
-        ).reshape(np.shape(step.depth))
+        if np.shape(step.depth) == (1,):  # one environment: evaluate at plain floats (faster)
+            value = self.at(
+                float(step.depth[0]),
+                float(step.dz[0]),
+                float(step.f_max[0]),
+                float(step.m_max[0]),
+                step.goal_depth,
+            )
+            r = np.array([float(value)])
+        else:
+            r = np.asarray(
+                self.at(step.depth, step.dz, step.f_max, step.m_max, step.goal_depth), dtype=float
+            ).reshape(np.shape(step.depth))
         if self.use_success_bonus:
             r = r + success_bonus(step.success, step.steps, step.k_max)
         if self.failure_penalty:
