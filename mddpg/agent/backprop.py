@@ -23,6 +23,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
+from mddpg.agent.flat import FlatLayout, aliases
 from mddpg.agent.networks import Actor, Critic
 
 _relu_backward = torch.ops.aten.threshold_backward.default
@@ -32,6 +33,23 @@ _GRAD_MASK = [True, True, True]
 _INPUT_MASK = [True, False, False]
 
 
+class _GradFor:
+    """Gradient buffer of a parameter: the caller's (e.g. views of a flat buffer) or new zeros."""
+
+    def __init__(self, params: list[nn.Parameter], grads: list[Tensor] | None) -> None:
+        if grads is not None and len(grads) != len(params):
+            raise ValueError(f"{len(grads)} gradient buffers for {len(params)} parameters")
+        self._given = {} if grads is None else dict(zip(map(id, params), grads, strict=True))
+
+    def __call__(self, p: nn.Parameter) -> Tensor:
+        g = self._given.get(id(p))
+        if g is None:
+            return torch.zeros_like(p.detach())
+        if g.shape != p.shape or g.dtype != p.dtype or not g.is_contiguous():
+            raise ValueError(f"gradient buffer {tuple(g.shape)} for a parameter {tuple(p.shape)}")
+        return g
+
+
 class _Dense:
     """Tensors of one ``Linear -> [BatchNorm1d] -> ReLU`` block (detached aliases) and its grads.
 
@@ -39,15 +57,15 @@ class _Dense:
     ``load_state_dict`` (both in place) are seen without re-binding.
     """
 
-    def __init__(self, block: nn.Sequential) -> None:
+    def __init__(self, block: nn.Sequential, grad_for: _GradFor) -> None:
         lin = block[0]
         if not isinstance(lin, nn.Linear) or not isinstance(block[-1], nn.ReLU):
             raise TypeError(f"expected Linear -> [BatchNorm1d] -> ReLU, got {block}")
         self.w = lin.weight.detach()
         self.wt = self.w.t()
         self.b = lin.bias.detach()
-        self.gw = torch.zeros_like(self.w)
-        self.gb = torch.zeros_like(self.b)
+        self.gw = grad_for(lin.weight)
+        self.gb = grad_for(lin.bias)
         self.grads = {lin.weight: self.gw, lin.bias: self.gb}
         bn = block[1] if len(block) == 3 else None
         self.bn = bn is not None
@@ -60,8 +78,8 @@ class _Dense:
             self.mean, self.var = bn.running_mean, bn.running_var
             self.count = bn.num_batches_tracked
             self.momentum, self.eps = float(bn.momentum), float(bn.eps)
-            self.gg = torch.zeros_like(self.g)
-            self.gbeta = torch.zeros_like(self.beta)
+            self.gg = grad_for(bn.weight)
+            self.gbeta = grad_for(bn.bias)
             self.grads.update({bn.weight: self.gg, bn.bias: self.gbeta})
 
     def forward(self, x: Tensor, train: bool) -> tuple[Tensor, tuple]:
@@ -116,15 +134,16 @@ def _grad_list(module: nn.Module, blocks: list[_Dense], out: nn.Linear, gw: Tens
 class ActorPass:
     """pi(s) = b tanh(W_out a_L + b_out) of :class:`Actor`, forward and backward by hand."""
 
-    def __init__(self, actor: Actor) -> None:
-        self.blocks = [_Dense(blk) for blk in actor.body]
+    def __init__(self, actor: Actor, grads: list[Tensor] | None = None) -> None:
+        self.params = list(actor.parameters())
+        grad_for = _GradFor(self.params, grads)
+        self.blocks = [_Dense(blk, grad_for) for blk in actor.body]
         self.w_out = actor.out.weight.detach()
         self.wt_out = self.w_out.t()
         self.b_out = actor.out.bias.detach()
         self.bound = actor.action_bound
-        self.gw_out = torch.zeros_like(self.w_out)
-        self.gb_out = torch.zeros_like(self.b_out)
-        self.params = list(actor.parameters())
+        self.gw_out = grad_for(actor.out.weight)
+        self.gb_out = grad_for(actor.out.bias)
         self.grads = _grad_list(actor, self.blocks, actor.out, self.gw_out, self.gb_out)
         self.counts = [b.count for b in self.blocks if b.bn]
         self._bn_grad_bufs = [g for b in self.blocks if b.bn for g in (b.gg, b.gbeta)]
@@ -156,18 +175,19 @@ class ActorPass:
 class CriticPass:
     """Q(s, a) of :class:`Critic`, forward and backward by hand."""
 
-    def __init__(self, critic: Critic) -> None:
-        self.state = _Dense(critic.state_branch)
-        self.action = _Dense(critic.action_branch)
-        self.body = [_Dense(blk) for blk in critic.body]
+    def __init__(self, critic: Critic, grads: list[Tensor] | None = None) -> None:
+        self.params = list(critic.parameters())
+        grad_for = _GradFor(self.params, grads)
+        self.state = _Dense(critic.state_branch, grad_for)
+        self.action = _Dense(critic.action_branch, grad_for)
+        self.body = [_Dense(blk, grad_for) for blk in critic.body]
         self.blocks = [self.state, self.action, *self.body]
         self.split = self.state.w.shape[0]
         self.w_out = critic.out.weight.detach()
         self.wt_out = self.w_out.t()
         self.b_out = critic.out.bias.detach()
-        self.gw_out = torch.zeros_like(self.w_out)
-        self.gb_out = torch.zeros_like(self.b_out)
-        self.params = list(critic.parameters())
+        self.gw_out = grad_for(critic.out.weight)
+        self.gb_out = grad_for(critic.out.bias)
         self.grads = _grad_list(critic, self.blocks, critic.out, self.gw_out, self.gb_out)
         self.weights = [b.w for b in self.blocks] + [self.w_out]
         self.weight_grads = [b.gw for b in self.blocks] + [self.gw_out]
@@ -217,9 +237,23 @@ class FusedAdam:
     ``Adam`` would on its first step), so ``opt.state_dict()`` stays valid. Points each
     parameter's ``.grad`` at ``grads``. Falls back to ``opt.step()`` for a non-fused or
     otherwise unusual optimiser. Re-create it after ``opt.load_state_dict`` (new state tensors).
+
+    Flat mode: given a :class:`~mddpg.agent.flat.FlatLayout` and the flat buffers that the
+    parameters and ``grads`` are views of, the state (``exp_avg``, ``exp_avg_sq``) is moved into
+    flat buffers of the same layout (values kept; the optimiser's state entries become views),
+    and each step is one kernel call per layout segment instead of one per parameter (the same
+    numbers: see :mod:`mddpg.agent.flat`). Needs all step counts equal (they are, unless a state
+    was edited); otherwise the per-tensor kernel call is used.
     """
 
-    def __init__(self, opt: torch.optim.Adam, grads: list[Tensor]) -> None:
+    def __init__(
+        self,
+        opt: torch.optim.Adam,
+        grads: list[Tensor],
+        layout: FlatLayout | None = None,
+        flat_params: Tensor | None = None,
+        flat_grads: Tensor | None = None,
+    ) -> None:
         self.opt = opt
         (group,) = opt.param_groups
         self.group = group
@@ -235,14 +269,19 @@ class FusedAdam:
             and not group.get("decoupled_weight_decay", False)
             and not torch.is_tensor(group["lr"])
         )
+        self.flat = False
         if not self.fast:
             return
         # The step counts become 0-d views of one vector, so one add_ advances them all (a
         # foreach add over 0-d tensors costs ~1.3 us per tensor here); Adam's own step() still
         # works on them.
         self._counts = torch.zeros(len(self.params), dtype=torch.float32)
-        for i, p in enumerate(self.params):
-            state = opt.state[p]
+        states = [opt.state[p] for p in self.params]
+        if flat_params is not None and flat_grads is not None and layout is not None:
+            self.flat = self._bind_flat(states, layout, flat_params, flat_grads)
+        if self.flat:
+            return
+        for i, (p, state) in enumerate(zip(self.params, states, strict=True)):
             if len(state) == 0:  # as Adam's first step would create it (same key order)
                 state["step"] = self._counts[i]
                 state["exp_avg"] = torch.zeros_like(p, memory_format=torch.preserve_format)
@@ -253,6 +292,42 @@ class FusedAdam:
         self.steps = [opt.state[p]["step"] for p in self.params]
         self.exp_avgs = [opt.state[p]["exp_avg"] for p in self.params]
         self.exp_avg_sqs = [opt.state[p]["exp_avg_sq"] for p in self.params]
+
+    def _bind_flat(
+        self, states: list[dict], layout: FlatLayout, flat_params: Tensor, flat_grads: Tensor
+    ) -> bool:
+        if not (
+            aliases(self.params, layout.views(flat_params))
+            and aliases(self.grads, layout.views(flat_grads))
+        ):
+            return False
+        fresh = [len(s) == 0 for s in states]
+        if any(fresh) and not all(fresh):
+            return False
+        if not any(fresh):
+            if {float(s["step"]) for s in states} != {float(states[0]["step"])}:
+                return False
+            for s, p in zip(states, self.params, strict=True):
+                for key in ("exp_avg", "exp_avg_sq"):
+                    t = s[key]
+                    if t.shape != p.shape or t.dtype != p.dtype or t.device != p.device:
+                        return False
+        exp_avg, exp_avg_sq = layout.zeros(flat_params.dtype), layout.zeros(flat_params.dtype)
+        avg_views, sq_views = layout.views(exp_avg), layout.views(exp_avg_sq)
+        for i, s in enumerate(states):
+            if fresh[i]:  # as Adam's first step would create it (same key order)
+                s["step"] = self._counts[i]
+            else:
+                self._counts[i] = s["step"]
+                s["step"] = self._counts[i]
+                avg_views[i].copy_(s["exp_avg"])
+                sq_views[i].copy_(s["exp_avg_sq"])
+            s["exp_avg"], s["exp_avg_sq"] = avg_views[i], sq_views[i]
+        segs = layout.segment_views
+        self.steps = [self._counts[0]] * len(layout.segments)
+        self.params, self.grads = segs(flat_params), segs(flat_grads)
+        self.exp_avgs, self.exp_avg_sqs = segs(exp_avg), segs(exp_avg_sq)
+        return True
 
     def step(self) -> None:
         if not self.fast:

@@ -18,6 +18,12 @@ actor for step 3; acting, the target networks and the critic inside the actor lo
 the batch mean of pi(s), and with it the gradient of any change common to all actions (see
 ``tests/agent/test_ddpg.py::test_actor_learns_a_common_shift``). Single-state acting is valid in
 eval mode.
+
+Storage: the networks' parameters and normalisation statistics are views of a few flat buffers
+(:mod:`mddpg.agent.flat`; online actor+critic, targets, gradients, Adam moments), so the soft
+update, the statistics copy and each Adam step are one op (per layout segment) with the same
+numbers as per-tensor ops. ``load_state_dict`` copies into these views in place; do not replace
+the modules' parameters (e.g. ``load_state_dict(assign=True)``, ``.to()``) on a live agent.
 """
 
 from __future__ import annotations
@@ -32,7 +38,14 @@ from torch import nn
 from torch.nn import functional as F
 
 from mddpg.agent.backprop import ActorPass, CriticPass, FusedAdam
-from mddpg.agent.networks import Actor, Critic, NetworkConfig, folded_policy, is_normalisation
+from mddpg.agent.flat import (
+    FlatLayout,
+    buffer_sizes,
+    flatten_buffers_,
+    flatten_parameters_,
+    norm_buffer_slots,
+)
+from mddpg.agent.networks import Actor, Critic, NetworkConfig, folded_policy
 from mddpg.agent.replay import Batch
 
 
@@ -68,9 +81,9 @@ class DDPGConfig:
     manual_gradients: bool = True
 
 
-def _norm_buffers(module: nn.Module) -> list[torch.Tensor]:
-    """Running statistics (mean, var, count) of all normalisation layers, in module order."""
-    return [b for m in module.modules() if is_normalisation(m) for b in m.buffers(recurse=False)]
+_increment_version = getattr(torch.autograd.graph, "increment_version", None)
+if _increment_version is None:  # older torch
+    _increment_version = torch._C._increment_version
 
 
 def _adam(module: nn.Module, lr: float) -> torch.optim.Adam:
@@ -101,24 +114,85 @@ class DDPG:
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         for net in (self.actor, self.critic, self.actor_target, self.critic_target):
             net.eval()
+        self._flatten()
         self.actor_opt = _adam(self.actor, cfg.actor_lr)
         self.critic_opt = _adam(self.critic, cfg.critic_lr)
-        # Flat lists for the fused soft update, built once.
+        # Flat lists for the soft update, built once.
         self._online_params = [*self.actor.parameters(), *self.critic.parameters()]
         self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
-        self._online_stats = _norm_buffers(self.actor) + _norm_buffers(self.critic)
-        self._target_stats = _norm_buffers(self.actor_target) + _norm_buffers(self.critic_target)
         self._actor_params = list(self.actor.parameters())
         self._critic_weights = [m.weight for m in self.critic.modules() if isinstance(m, nn.Linear)]
-        # Hand-written passes (views of the modules' tensors) and the direct Adam steps, the
-        # latter bound lazily (they create the optimiser state) and again after a load.
-        self._actor_pass, self._critic_pass = ActorPass(self.actor), CriticPass(self.critic)
+        # Hand-written passes (views of the modules' tensors, gradients written into views of
+        # one flat buffer per network) and the direct Adam steps, the latter bound lazily (they
+        # create the optimiser state) and again after a load.
+        self._actor_pass = ActorPass(self.actor, self._actor_layout.views(self._actor_grad))
+        self._critic_pass = CriticPass(self.critic, self._critic_layout.views(self._critic_grad))
         self._actor_target_pass = ActorPass(self.actor_target)
         self._critic_target_pass = CriticPass(self.critic_target)
         self._bn_counts = self._actor_pass.counts + self._critic_pass.counts
+        # all of them are the online int64 buffer (batch norm is the only normalisation with
+        # buffers here): then one add_ counts a batch everywhere
+        counts = self._online_buf.get(torch.int64)
+        self._count_buf = (
+            counts
+            if counts is not None
+            and sorted(c.data_ptr() for c in self._bn_counts)
+            == [counts[i].data_ptr() for i in range(len(counts))]
+            else None
+        )
         self._adams: tuple[FusedAdam, FusedAdam] | None = None
         self._policy = folded_policy(self.actor)
         self.n_updates = 0
+
+    def _flatten(self) -> None:
+        """Parameters and normalisation statistics as views of flat buffers (one op per update).
+
+        ``_online``: actor then critic parameters, each network padded to a layout of its own
+        (:class:`mddpg.agent.flat.FlatLayout`) so Adam runs on the actor's and the critic's part
+        separately; ``_target``: the targets, same layout, so the soft update is one op per
+        segment. The running statistics (float) and batch counts (int64) of the online and the
+        target networks get one buffer per dtype each, so their copy is one op per dtype.
+        """
+        self._actor_layout = FlatLayout([p.shape for p in self.actor.parameters()])
+        self._critic_layout = FlatLayout([p.shape for p in self.critic.parameters()])
+        n_actor = self._actor_layout.numel
+        n = n_actor + self._critic_layout.numel
+        self._online, self._target = torch.zeros(n), torch.zeros(n)
+        self._flat_actor, self._flat_critic = self._online[:n_actor], self._online[n_actor:]
+        for nets, flat in [
+            ((self.actor, self.critic), self._online),
+            ((self.actor_target, self.critic_target), self._target),
+        ]:
+            for net, layout, part in zip(
+                nets,
+                (self._actor_layout, self._critic_layout),
+                (flat[:n_actor], flat[n_actor:]),
+                strict=True,
+            ):
+                flatten_parameters_(net, part, layout)
+        self._soft_online = self._actor_layout.segment_views(self._flat_actor)
+        self._soft_online += self._critic_layout.segment_views(self._flat_critic)
+        self._soft_target = self._actor_layout.segment_views(self._target[:n_actor])
+        self._soft_target += self._critic_layout.segment_views(self._target[n_actor:])
+        self._actor_grad, self._critic_grad = (
+            self._actor_layout.zeros(),
+            self._critic_layout.zeros(),
+        )
+        online = norm_buffer_slots(self.actor) + norm_buffer_slots(self.critic)
+        target = norm_buffer_slots(self.actor_target)
+        target += norm_buffer_slots(self.critic_target)
+        sizes = buffer_sizes(online)
+        self._online_buf = {d: torch.zeros(k, dtype=d) for d, k in sizes.items()}
+        self._target_buf = {d: torch.zeros(k, dtype=d) for d, k in sizes.items()}
+        flatten_buffers_(online, self._online_buf)
+        flatten_buffers_(target, self._target_buf)
+        self._stat_pairs = [(self._target_buf[d], self._online_buf[d]) for d in sizes]
+        self._versioned = [
+            self._online,
+            self._target,
+            *self._online_buf.values(),
+            *self._target_buf.values(),
+        ]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic action pi(s) in [-b, b], float32.
@@ -149,6 +223,11 @@ class DDPG:
         Target networks in eval mode (running statistics). Truncated transitions carry
         ``terminated = 0`` and so bootstrap.
         """
+        return self._td_target(reward, next_obs, terminated)
+
+    def _td_target(
+        self, reward: torch.Tensor, next_obs: torch.Tensor, terminated: torch.Tensor
+    ) -> torch.Tensor:
         if self.cfg.manual_gradients:
             a_next = self._actor_target_pass.forward(next_obs, train=False)[0]
             q_next = self._critic_target_pass.forward(next_obs, a_next, train=False)[0]
@@ -160,9 +239,12 @@ class DDPG:
     @torch.no_grad()
     def soft_update_targets(self, tau: float) -> None:
         """theta' <- theta' + tau (theta - theta') (fused), then copy the batch-norm statistics."""
-        torch._foreach_lerp_(self._target_params, self._online_params, tau)
-        if self._target_stats:  # none without batch norm (foreach ops refuse empty lists)
-            torch._foreach_copy_(self._target_stats, self._online_stats)
+        self._soft_update(tau)
+
+    def _soft_update(self, tau: float) -> None:
+        torch._foreach_lerp_(self._soft_target, self._soft_online, tau)
+        for target, online in self._stat_pairs:  # none without batch norm
+            target.copy_(online)
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One gradient step of critic and actor plus the soft target update.
@@ -177,17 +259,40 @@ class DDPG:
         """
         if not self.cfg.manual_gradients:
             return self.update_reference(batch)
-        with torch.no_grad():
-            return self._update_manual(batch)
+        if self._adams is None:  # outside inference mode: the state it creates outlives it
+            self._bind_adams()
+        # Inference mode skips autograd's per-op bookkeeping (~10 % of the update); every tensor
+        # that outlives the update existed before, and only in-place ops touch those.
+        with torch.inference_mode():
+            out = self._update_manual(batch)
+        # Some in-place kernels (the fused Adam, batch norm's running statistics) do not bump
+        # version counters in inference mode; bump them here, for version trackers such as
+        # FoldedPolicy (views share their buffer's counter).
+        for t in self._versioned:
+            _increment_version(t)
+        return out
+
+    def _bind_adams(self) -> None:
+        self._adams = (
+            FusedAdam(
+                self.actor_opt,
+                self._actor_pass.grads,
+                self._actor_layout,
+                self._flat_actor,
+                self._actor_grad,
+            ),
+            FusedAdam(
+                self.critic_opt,
+                self._critic_pass.grads,
+                self._critic_layout,
+                self._flat_critic,
+                self._critic_grad,
+            ),
+        )
 
     def _update_manual(self, batch: Batch) -> dict[str, float]:
         cfg = self.cfg
-        if self._adams is None:
-            self._adams = (
-                FusedAdam(self.actor_opt, self._actor_pass.grads),
-                FusedAdam(self.critic_opt, self._critic_pass.grads),
-            )
-        actor_adam, critic_adam = self._adams
+        actor_adam, critic_adam = self._adams  # type: ignore[misc]  # bound by update()
         actor, critic = self._actor_pass, self._critic_pass
         obs = torch.from_numpy(batch.obs)
         action = torch.from_numpy(batch.action)
@@ -196,7 +301,7 @@ class DDPG:
         terminated = torch.from_numpy(batch.terminated)
         n = len(obs)
 
-        y = self.td_target(reward, next_obs, terminated)  # Eq. 4
+        y = self._td_target(reward, next_obs, terminated)  # Eq. 4
 
         # Eq. 4: critic regression onto y, batch statistics.
         q, cache = critic.forward(obs, action, train=True)
@@ -217,10 +322,12 @@ class DDPG:
         actor_loss = -q_pi.mean()
         actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
         actor_adam.step()
-        if self._bn_counts:
-            torch._foreach_add_(self._bn_counts, 1)  # num_batches_tracked, as BatchNorm1d does
+        if self._count_buf is not None:  # num_batches_tracked, as BatchNorm1d does
+            self._count_buf.add_(1)
+        elif self._bn_counts:
+            torch._foreach_add_(self._bn_counts, 1)
 
-        self.soft_update_targets(cfg.tau)
+        self._soft_update(cfg.tau)
         self.n_updates += 1
         return {
             "critic_loss": critic_loss.item(),
@@ -278,7 +385,8 @@ class DDPG:
         """A deep-copied snapshot of networks, targets, optimisers and the update count.
 
         Restoring it with :meth:`load_state_dict` makes all later updates bit-identical (the
-        update itself draws no random numbers).
+        update itself draws no random numbers). Its tensors are views of copies of the flat
+        buffers (one storage per buffer, as ``torch.save`` keeps it).
         """
         return copy.deepcopy(
             {
