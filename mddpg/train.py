@@ -326,7 +326,7 @@ def run_episode(parts: Parts, seed: int, wants_feedback: bool) -> dict[str, Any]
         s_next = norm(obs)
         parts.replay.add(s, a, r, s_next, terminated)
         if wants_feedback:  # Eq. 12: r_t against the expert's reward estimated from step t-1
-            a_e, a_bar = np.asarray(info["expert_action"]), np.asarray(info["executed_action"])
+            a_e, a_bar = info["expert_action"], info["executed_action"]  # (6,) mm, deg
             dz_e = -float(a_e[2])
             r_t = reward.step_part(r, info["success"], info["steps"], k_max, info["failed"])
             r_e = float(reward.at(depth + dz_e, dz_e, info["prev_f_max"], info["prev_m_max"], goal))

@@ -53,8 +53,13 @@ def _sigmoid(x: float) -> float:
     return 1.0 / (1.0 + math.exp(-x)) if x >= 0 else math.exp(x) / (1.0 + math.exp(x))
 
 
-def action_distance(expert_action: np.ndarray, executed_action: np.ndarray) -> float:
+def action_distance(
+    expert_action: np.ndarray | list[float], executed_action: np.ndarray | list[float]
+) -> float:
     """d_s of Eq. 11: root mean square of ``a_e - a_tilde`` over the N action components."""
+    if isinstance(expert_action, list) and isinstance(executed_action, list):  # one step: floats
+        total = sum((e - x) * (e - x) for e, x in zip(expert_action, executed_action, strict=True))
+        return math.sqrt(total / len(expert_action))
     d = np.asarray(expert_action, np.float64) - np.asarray(executed_action, np.float64)
     return float(np.sqrt(np.mean(d * d)))
 

@@ -55,6 +55,7 @@ class PerturbedActor:
         # a fast numpy stand-in for the perturbed module (e.g. mddpg.agent.networks.
         # folded_policy, which must follow in-place changes of the module), else torch
         self._policy = snapshot(self.perturbed) if snapshot is not None else self._torch_act
+        self._actor_policy = snapshot(actor) if snapshot is not None else None
 
     @torch.no_grad()
     def perturb(self, sigma: float) -> None:
@@ -80,6 +81,9 @@ class PerturbedActor:
 
         ``obs``: (n, obs_dim) normalised states, e.g. a replay mini-batch. Both actors in eval mode.
         """
+        if self._actor_policy is not None:  # the numpy stand-ins, both in eval mode
+            diff = self._actor_policy(obs).astype(np.float64) - self._policy(obs)
+            return math.sqrt(float(np.mean(diff * diff)))
         x = torch.as_tensor(obs, dtype=torch.float32)
         was_training = self.actor.training
         self.actor.eval()

@@ -115,3 +115,12 @@ def test_feedback_param_sigma_sequence(table, rule, deltas):
     fb.sigma = 0.15
     fb.update(distance=0.1, threshold=fb.delta)
     assert fb.sigma == pytest.approx(0.15 * 1.01 if deltas[-1] > 0.1 else 0.15 / 1.01)
+
+
+def test_action_distance_lists_equal_arrays():
+    from mddpg.exploration.feedback import action_distance
+
+    a_e, a_t = [0.1, -0.2, -2.0, 0.01, 0.0, 0.3], [0.0, -0.1, -2.4, 0.0, 0.02, 0.3]
+    expected = math.sqrt(sum((x - y) ** 2 for x, y in zip(a_e, a_t, strict=True)) / 6)
+    assert action_distance(a_e, a_t) == pytest.approx(expected, rel=1e-15)
+    assert action_distance(np.array(a_e), np.array(a_t)) == pytest.approx(expected, rel=1e-15)
