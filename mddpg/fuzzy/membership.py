@@ -17,7 +17,9 @@ shapes without branches.
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -168,6 +170,15 @@ class TermBank:
         )
         self._edges = bool(np.isinf(self.s_rise).any() or np.isinf(self.s_fall).any())
         self._scalar = tuple((t.b_finite, t.c_finite, t.rise_slope, t.fall_slope) for t in terms)
+        # for one float: between two consecutive breakpoints every membership is linear, so it
+        # is either 0 or positive on the whole open interval; list the positive terms per interval
+        self._cuts = sorted({p for t in terms for p in t.breakpoints()})
+        self._cut_set = frozenset(self._cuts)
+        cuts = self._cuts
+        probes = [cuts[0] - 1.0] + [(a + b) / 2 for a, b in zip(cuts, cuts[1:])] + [cuts[-1] + 1.0]
+        self._candidates = tuple(
+            tuple(i for i, t in enumerate(terms) if t.scalar(x) > 0.0) for x in probes
+        )
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Memberships ``(T, n)`` of ``x`` with shape ``(n,)``."""
@@ -196,7 +207,13 @@ class TermBank:
     def active(self, x: float) -> list[tuple[int, float]]:
         """``(term index, membership)`` of the terms with a membership above 0 at one float."""
         out = []
-        for i, (b, c, sr, sf) in enumerate(self._scalar):
+        if x in self._cut_set:  # on a breakpoint: test every term
+            indices: Iterable[int] = range(len(self._scalar))
+        else:
+            indices = self._candidates[bisect.bisect_right(self._cuts, x)]
+        params = self._scalar
+        for i in indices:
+            b, c, sr, sf = params[i]
             r = (x - b) * sr if x != b else 0.0
             f = (c - x) * sf if x != c else 0.0
             m = (r if r < f else f) + 1.0

@@ -258,3 +258,23 @@ def test_vertical_edges_are_exact_in_every_path() -> None:
         assert [shape.scalar(float(x)) for x in xs] == pytest.approx(got[k].tolist(), abs=1e-15)
         active = dict(bank.active(0.0))
         assert active == {0: 1.0, 1: 1.0}
+
+
+def test_active_terms_equal_testing_every_term() -> None:
+    """TermBank.active looks only at the terms positive between two breakpoints: it must give
+    exactly what testing every term gives, on and between the breakpoints and outside."""
+    from mddpg.fuzzy.membership import TermBank, left_shoulder, right_shoulder
+
+    terms = [
+        left_shoulder(1.0, 3.0),
+        triangle(0.0, 2.0, 4.0),
+        triangle(2.0, 2.0, 5.0),
+        Trapezoid(3.0, 4.0, 6.0, 6.0),
+        right_shoulder(5.0, 7.0),
+    ]
+    bank = TermBank(terms)
+    rng = np.random.default_rng(0)
+    xs = [*rng.uniform(-2, 9, 500), *(p + d for p in range(-1, 9) for d in (-1e-12, 0, 1e-12))]
+    for x in xs:
+        full = [(i, t.scalar(float(x))) for i, t in enumerate(terms) if t.scalar(float(x)) > 0]
+        assert bank.active(float(x)) == full, x
