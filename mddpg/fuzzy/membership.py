@@ -18,6 +18,7 @@ shapes without branches.
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -175,7 +176,8 @@ class TermBank:
         self._cuts = sorted({p for t in terms for p in t.breakpoints()})
         self._cut_set = frozenset(self._cuts)
         cuts = self._cuts
-        probes = [cuts[0] - 1.0] + [(a + b) / 2 for a, b in zip(cuts, cuts[1:])] + [cuts[-1] + 1.0]
+        mids = [(a + b) / 2 for a, b in itertools.pairwise(cuts)]
+        probes = [cuts[0] - 1.0, *mids, cuts[-1] + 1.0]
         self._candidates = tuple(
             tuple(i for i, t in enumerate(terms) if t.scalar(x) > 0.0) for x in probes
         )
