@@ -109,10 +109,10 @@ def evaluate_policies(
 
 
 def summarise(traces: list[EpisodeTrace]) -> dict[str, float]:
-    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over all states
-    of all episodes (the start states included)."""
-    f = np.concatenate([t.f_max for t in traces]) if traces else np.zeros(0)
-    m = np.concatenate([t.m_max for t in traces]) if traces else np.zeros(0)
+    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over the states
+    after each step of all episodes (the start states, the same for every policy, left out)."""
+    f = np.concatenate([t.f_max[1:] for t in traces]) if traces else np.zeros(0)
+    m = np.concatenate([t.m_max[1:] for t in traces]) if traces else np.zeros(0)
     nan = math.nan
     return {
         "success_rate": float(np.mean([t.success for t in traces])) if traces else nan,
@@ -169,8 +169,8 @@ def write_results(
                         t.reason,
                         t.steps,
                         f"{t.ret:.6g}",
-                        f"{t.f_max.max(initial=0):.6g}",
-                        f"{t.m_max.max(initial=0):.6g}",
+                        f"{t.f_max[1:].max(initial=0):.6g}",
+                        f"{t.m_max[1:].max(initial=0):.6g}",
                         f"{t.depth[-1] if len(t.depth) else math.nan:.6g}",
                     ]
                 )

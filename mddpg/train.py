@@ -318,7 +318,7 @@ def run_episode(parts: Parts, seed: int, wants_feedback: bool) -> dict[str, Any]
     s = norm(obs)
     explorer.reset_episode()
     rewards: list[float] = []
-    peak_f, peak_m, depth = info["f_max"], info["m_max"], info["depth"]
+    peak_f, peak_m, depth = 0.0, 0.0, info["depth"]  # peaks over the states after each step
     goal, k_max = env.task.goal_depth, env.task.k_max
     while True:
         a = explorer.act(s)

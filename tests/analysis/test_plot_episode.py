@@ -24,7 +24,7 @@ def test_trace_starts_at_the_reset_state() -> None:
     assert trace.success and trace.depth[-1] >= 40.0
     s = summarise([trace])
     assert s["success_rate"] == 1.0 and s["mean_steps"] == trace.steps
-    assert s["peak_force"] == pytest.approx(np.abs(trace.force).max())
+    assert s["peak_force"] == pytest.approx(np.abs(trace.force[1:]).max())  # after the start
 
 
 def test_plot_episode_command(tmp_path: Path) -> None:
