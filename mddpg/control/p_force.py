@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from mddpg.envs.config import find_yaml
+
 __all__ = [
     "AXES",
     "ControllerConfigError",
@@ -99,16 +101,7 @@ def load_controller(
         raw, name = dict(table), str(table.get("name", source or "<mapping>"))
         raw.pop("name", None)
     else:
-        path = Path(table)
-        if path.suffix not in (".yaml", ".yml"):
-            path = controller_dir() / f"{table}.yaml"
-        if not path.is_file():
-            known = sorted(p.stem for p in controller_dir().glob("*.yaml"))
-            hint = difflib.get_close_matches(str(table), known, n=1)
-            tip = f" (did you mean '{hint[0]}'?)" if hint else ""
-            raise ControllerConfigError(
-                f"controller table '{table}' not found at {path}{tip}; known: {known}"
-            )
+        path = find_yaml(table, controller_dir(), "controller table", ControllerConfigError)
         raw, src, name = yaml.safe_load(path.read_text()) or {}, str(path), path.stem
     _check_keys(raw, "", ("kp", "f_ref", "b", "step_limit"), src)
     _check_keys(raw["kp"], "kp", AXES, src)

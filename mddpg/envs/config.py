@@ -263,6 +263,20 @@ def _set_path(raw: dict, dotted: str, value: Any, ctx: _Ctx) -> None:
     node[parts[-1]] = value
 
 
+def find_yaml(name: str | Path, folder: Path, what: str, error: type[Exception]) -> Path:
+    """``name`` as a YAML path, or ``<folder>/<name>.yaml``; ``error`` (with the known names and
+    the nearest one) if there is no such file."""
+    path = Path(name)
+    if path.suffix not in (".yaml", ".yml"):
+        path = folder / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in folder.glob("*.yaml"))
+        hint = difflib.get_close_matches(str(name), known, n=1)
+        tip = f" (did you mean '{hint[0]}'?)" if hint else ""
+        raise error(f"{what} '{name}' not found at {path}{tip}; known: {known}")
+    return path
+
+
 def load_task(
     task: str | Path | Mapping[str, Any] | TaskConfig, source: str | None = None, **overrides: Any
 ) -> TaskConfig:
@@ -281,14 +295,7 @@ def load_task(
         raw, name = _to_plain(task), str(task.get("name", "<mapping>"))
         source = source or "<mapping>"
     else:
-        path = Path(task)
-        if path.suffix not in (".yaml", ".yml"):
-            path = task_dir() / f"{task}.yaml"
-        if not path.is_file():
-            known = sorted(p.stem for p in task_dir().glob("*.yaml"))
-            hint = difflib.get_close_matches(str(task), known, n=1)
-            tip = f" (did you mean '{hint[0]}'?)" if hint else ""
-            raise TaskConfigError(f"task '{task}' not found at {path}{tip}; known: {known}")
+        path = find_yaml(task, task_dir(), "task", TaskConfigError)
         raw = yaml.safe_load(path.read_text()) or {}
         name, source = path.stem, str(path)
     ctx = _Ctx(source)
