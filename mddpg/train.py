@@ -259,11 +259,14 @@ class MetricsWriter:
         self.path = path
         if keep_episodes is not None and path.is_file():  # resume: drop rows past the checkpoint
             with path.open() as fh:
-                rows = [r for r in csv.DictReader(fh) if int(r["episode"]) < keep_episodes]
-            dropped_note = ""
+                every = list(csv.DictReader(fh))
+            rows = [r for r in every if int(r["episode"]) < keep_episodes]
+            if len(rows) < len(every):  # episodes after the checkpoint are run again
+                print(
+                    f"{path}: {len(every) - len(rows)} episode row(s) after the checkpoint "
+                    f"(episode {keep_episodes}) are dropped and will be trained again"
+                )
             self._rewrite(rows)
-            if dropped_note:
-                log.info(dropped_note)
         elif path.exists():
             raise FileExistsError(f"{path} exists; refusing to overwrite a run (use resume=)")
         else:
@@ -405,8 +408,12 @@ def train(
                     for _ in range(int(t["updates"]))
                 ]
                 n_updates = len(history)
-                losses = {k: float(np.mean([h[k] for h in history])) for k in history[0]}
-                if not (
+                losses = (
+                    {k: float(np.mean([h[k] for h in history])) for k in history[0]}
+                    if history
+                    else {}
+                )
+                if history and not (
                     math.isfinite(losses["critic_loss"]) and math.isfinite(losses["actor_loss"])
                 ):
                     raise FloatingPointError(
@@ -527,7 +534,14 @@ def main(cfg: DictConfig) -> dict[str, Any] | None:
         print(summary)
         (out_dir / "config_summary.txt").write_text(summary + "\n")
         return train(plain, out_dir, config_sources(), resume_state)
-    except (ValueError, FileNotFoundError, FileExistsError) as exc:
+    except KeyboardInterrupt:
+        state = out_dir / CHECKPOINT
+        done = load_checkpoint(state)["episode"] if state.is_file() else 0
+        raise SystemExit(
+            f"interrupted; {out_dir / METRICS} has every finished episode, and "
+            f"resume={out_dir} continues from the checkpoint at episode {done}"
+        ) from None
+    except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError) as exc:
         raise SystemExit(f"error: {exc}") from None
 
 

@@ -100,6 +100,11 @@ def test_resume_equals_one_long_run(tmp_path: Path) -> None:
     train(cfg, tmp_path / "split")
     state = load_checkpoint(tmp_path / "split" / CHECKPOINT)
     assert state["episode"] == 20
+    # as if the run had died after two more episodes without a checkpoint: resuming drops them
+    metrics = tmp_path / "split" / "metrics.csv"
+    lines = metrics.read_text().splitlines()
+    extra = [lines[-1].replace("19,", "20,", 1), lines[-1].replace("19,", "21,", 1)]
+    metrics.write_text("\n".join([*lines, *extra]) + "\n")
     train(resumed_config(state["config"], cfg40), tmp_path / "split", resume_state=state)
 
     long_rows = read_metrics(tmp_path / "long" / "metrics.csv")
