@@ -116,6 +116,8 @@ def plot_compare(
                 ax.fill_between(ep, mean - std, mean + std, color=line.get_color(), alpha=0.2)
             ax.set_title(key, fontsize=10)
             ax.set_xlabel("episode")
+            if key == "success":
+                ax.set_ylim(-0.05, 1.05)
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     if title:
