@@ -66,13 +66,22 @@ def bench_reference(n: int = 20) -> float:
 
 
 def p_controller_table(n: int = 200) -> None:
-    """P controller alone (zero revision), paper_sim gains, n episodes per task and start."""
+    """P controller alone (zero revision), n episodes per task and start: the paper_sim gains,
+    the authors' gains on the authors' task, and both on quad_peg."""
     from mddpg.envs import REASONS
 
-    for name in ("dual_peg", "dual_peg_authors", "single_peg", "triple_peg", "quad_peg"):
+    rows = [
+        ("dual_peg", "paper_sim"),
+        ("dual_peg_authors", "authors_code"),
+        ("single_peg", "paper_sim"),
+        ("triple_peg", "paper_sim"),
+        ("quad_peg", "paper_sim"),
+        ("quad_peg", "authors_code"),
+    ]
+    for name, controller in rows:
         for start in ("random", "robustness"):
             t = load_task(name)
-            sim = BatchedPegInHole(t, PForceController(), n, seed=0)
+            sim = BatchedPegInHole(t, PForceController(controller), n, seed=0)
             sim.reset(mode=start)
             done = np.zeros(n, bool)
             reason, steps = np.zeros(n, int), np.zeros(n, int)
@@ -85,7 +94,8 @@ def p_controller_table(n: int = 200) -> None:
             counts = {REASONS[i]: int((reason == i).sum()) for i in range(1, 5)}
             mean = f"{steps[ok].mean():.1f}" if ok.any() else "-"
             print(
-                f"{name:17s} {start:10s} success {ok.mean():6.1%}  mean steps {mean:>5s}  {counts}"
+                f"{name:17s} {controller:13s} {start:10s} success {ok.mean():6.1%}  "
+                f"mean steps {mean:>5s}  {counts}"
             )
 
 
