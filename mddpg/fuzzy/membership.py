@@ -98,7 +98,7 @@ class Trapezoid:
 
 def _scaled(diff: np.ndarray, slope: float) -> np.ndarray:
     """``diff * slope``, with 0 where ``diff == 0`` (so a vertical edge is 1 at its foot)."""
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):  # +-inf is clipped to 0 or 1 later
         out = diff * slope
     if math.isinf(slope):
         out = np.where(diff == 0.0, 0.0, out)
