@@ -223,12 +223,29 @@ class PegInHoleVectorEnv(_Common, VectorEnv):
         done = self._done
         obs, rew, term, trunc, info = self.sim.step(actions)
         if done.any():
-            # next-step autoreset: the environments that ended last step start afresh instead
-            robs, _ = self.sim.reset(mask=done, mode=self._start, pose=self._pose)
+            # next-step autoreset: the environments that ended last step start afresh instead,
+            # and their info describes that fresh start, not the step that was thrown away
+            robs, rinfo = self.sim.reset(mask=done, mode=self._start, pose=self._pose)
             obs[done] = robs[done]
             rew[done] = 0.0
             term = term & ~done
             trunc = trunc & ~done
-            info["reason"] = np.where(done, 0, info["reason"]).astype(np.int8)
+            info = _info_after_reset(info, rinfo, done)
         self._done = term | trunc
         return obs, rew, term, trunc, info
+
+
+def _info_after_reset(info: dict, reset_info: dict, done: np.ndarray) -> dict:
+    """``info`` of a batched step with the entries of the ``done`` environments replaced by
+    their reset state: depths and forces of the start, no success or failure, no motion."""
+    out = {}
+    for key, value in info.items():
+        value = np.array(value, copy=True)
+        if key in reset_info:
+            value[done] = reset_info[key][done]
+        elif key in ("prev_f_max", "prev_m_max"):
+            value[done] = reset_info[key[5:]][done]
+        else:  # success, failed, reason, steps, dz, executed_action, expert_action
+            value[done] = 0
+        out[key] = value
+    return out

@@ -250,6 +250,7 @@ class BatchedPegInHole:
         self.steps = np.zeros(self.n, dtype=np.int64)
         self.f_max = np.zeros(self.n)
         self.m_max = np.zeros(self.n)
+        self.peg_depth = np.zeros((self.n, task.n_pegs))  # mm, per peg
         t = task
         self._act_std = np.array([t.action_noise_translation] * 3 + [t.action_noise_rotation] * 3)
         self._sens_std = np.array([t.sensor_noise_force] * 3 + [t.sensor_noise_moment] * 3)
@@ -291,8 +292,13 @@ class BatchedPegInHole:
             self.steps[idx] = 0
             self.f_max[idx] = np.abs(self.fm[idx, :3]).max(axis=1)
             self.m_max[idx] = np.abs(self.fm[idx, 3:]).max(axis=1)
-        depth = self.task.hole_depth - (self.pose[:, 2] - self.task.tool_point_height)
-        info = {"depth": depth, "f_max": self.f_max.copy(), "m_max": self.m_max.copy()}
+            self.peg_depth[idx] = depths
+        info = {
+            "depth": self.peg_depth.min(axis=1),
+            "peg_depth": self.peg_depth.copy(),
+            "f_max": self.f_max.copy(),
+            "m_max": self.m_max.copy(),
+        }
         return self.obs(), info
 
     # ------------------------------------------------------------------ step
@@ -312,6 +318,7 @@ class BatchedPegInHole:
         afm = np.abs(self.fm)
         self.f_max = np.maximum(np.maximum(afm[:, 0], afm[:, 1]), afm[:, 2])
         self.m_max = np.maximum(np.maximum(afm[:, 3], afm[:, 4]), afm[:, 5])
+        self.peg_depth = depths
         depth = depths.min(axis=1)
         over_f = self.f_max > t.max_force
         over_m = self.m_max > t.max_moment

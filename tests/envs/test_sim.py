@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 
 from mddpg.control import DirectActionMap, PForceController
-from mddpg.envs import REASONS, BatchedPegInHole, StepData, TaskConfigError, load_task
+from mddpg.envs import (
+    REASONS,
+    BatchedPegInHole,
+    Geometry,
+    StepData,
+    TaskConfigError,
+    forces_batch,
+    load_task,
+)
 from mddpg.envs.gym_env import PegInHoleEnv, PegInHoleVectorEnv
 
 QUIET = {"noise.sensor.kind": "none", "noise.action.translation": 0.0, "noise.action.rotation": 0.0}
@@ -193,3 +201,32 @@ def test_authors_variant_stalls_on_the_robustness_start_as_in_the_paper():
     info = run(env, options={"start": "robustness"})
     assert info["reason"] == "max_steps" and info["steps"] == env.task.k_max
     assert info["depth"] < 2.0
+
+
+def test_vector_env_info_after_autoreset_describes_the_fresh_start():
+    t = load_task("dual_peg", **QUIET, **{"episode.goal_depth": 5.0})
+    v = PegInHoleVectorEnv(t, PForceController(), num_envs=3)
+    v.reset(seed=1)
+    ended = None
+    for _ in range(10):
+        _, _, term, trunc, info = v.step(np.zeros((3, 6)))
+        if (term | trunc).any():
+            ended = term | trunc
+            break
+    assert ended is not None and info["success"][ended].all()
+    obs, rew, term, trunc, info = v.step(np.zeros((3, 6)))
+    fresh = obs[ended]
+    assert not info["success"][ended].any() and not info["failed"][ended].any()
+    assert (info["reason"][ended] == 0).all() and (info["steps"][ended] == 0).all()
+    np.testing.assert_allclose(info["depth"][ended], v.sim.peg_depth[ended].min(axis=1))
+    assert (info["depth"][ended] < 5.0).all()  # a start pose, not the finished insertion
+    np.testing.assert_allclose(info["f_max"][ended], np.abs(fresh[:, 6:9]).max(axis=1))
+    assert (info["executed_action"][ended] == 0).all() and (info["dz"][ended] == 0).all()
+
+
+def test_batched_reset_depth_is_the_smallest_peg_depth():
+    t = load_task("dual_peg", **QUIET)
+    sim = BatchedPegInHole(t, PForceController(), 50, seed=0)
+    _, info = sim.reset()
+    _, depths = forces_batch(Geometry.from_task(t), sim.pose)
+    np.testing.assert_allclose(info["depth"], depths.min(axis=1))
