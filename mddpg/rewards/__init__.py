@@ -6,10 +6,17 @@ exploration's expert reward ``r_e`` (Eq. 12).
 """
 
 from mddpg.rewards.accurate import TimeForceReward, TimeReward
-from mddpg.rewards.base import RewardConfigError, StepReward, make_reward, success_bonus
+from mddpg.rewards.base import (
+    DEFAULT_FAILURE_PENALTY,
+    RewardConfigError,
+    StepReward,
+    make_reward,
+    success_bonus,
+)
 from mddpg.rewards.fuzzy import FuzzyReward
 
 __all__ = [
+    "DEFAULT_FAILURE_PENALTY",
     "FuzzyReward",
     "RewardConfigError",
     "StepReward",

@@ -11,6 +11,10 @@ from mddpg.envs import StepData
 from mddpg.fuzzy.errors import allowed_list, did_you_mean
 
 KINDS = ("fuzzy", "time", "time_force")
+# Subtracted when a safety limit ends the episode. The paper gives none; without one, every
+# step's reward being negative, tripping a limit early (no future rewards) pays better than
+# inserting. 1 / (1 - gamma) = 20 at gamma = 0.95 bounds what any remaining episode can cost.
+DEFAULT_FAILURE_PENALTY = 20.0
 KEYS = ("kind", "success_bonus", "failure_penalty")
 
 
@@ -32,7 +36,9 @@ class StepReward:
 
     name = "base"
 
-    def __init__(self, use_success_bonus: bool = True, failure_penalty: float = 0.0) -> None:
+    def __init__(
+        self, use_success_bonus: bool = True, failure_penalty: float = DEFAULT_FAILURE_PENALTY
+    ) -> None:
         self.use_success_bonus = use_success_bonus
         self.failure_penalty = failure_penalty
 
@@ -94,7 +100,7 @@ def make_reward(cfg: Mapping[str, Any], table: Any = None, source: str = "reward
     bonus = cfg.get("success_bonus", True)
     if not isinstance(bonus, bool):
         raise RewardConfigError(f"{source}.success_bonus: expected true or false, found {bonus!r}")
-    penalty = cfg.get("failure_penalty", 0.0)
+    penalty = cfg.get("failure_penalty", DEFAULT_FAILURE_PENALTY)
     if isinstance(penalty, bool) or not isinstance(penalty, (int, float)):
         raise RewardConfigError(f"{source}.failure_penalty: expected a number, found {penalty!r}")
     if kind == "fuzzy":

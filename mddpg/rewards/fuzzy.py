@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from mddpg.fuzzy import RuleSystem, load_rule_system
-from mddpg.rewards.base import RewardConfigError, StepReward
+from mddpg.rewards.base import DEFAULT_FAILURE_PENALTY, RewardConfigError, StepReward
 
 INPUTS = ("depth", "dz", "force", "moment")
 
@@ -28,7 +28,7 @@ class FuzzyReward(StepReward):
         self,
         table: str | Path | Mapping[str, Any] | RuleSystem,
         use_success_bonus: bool = True,
-        failure_penalty: float = 0.0,
+        failure_penalty: float = DEFAULT_FAILURE_PENALTY,
     ) -> None:
         super().__init__(use_success_bonus, failure_penalty)
         self.system = table if isinstance(table, RuleSystem) else load_rule_system(table)

@@ -128,3 +128,22 @@ def test_step_part_recovers_the_per_step_term(bonus: bool, penalty: float) -> No
         assert part == pytest.approx(
             float(rew.at(s.depth, s.dz, s.f_max, s.m_max, 40.0)[0]), abs=1e-12
         )
+
+
+def test_a_safety_stop_costs_more_than_any_insertion_by_default() -> None:
+    """With every step's reward negative, a safety stop ends the sum early: without the failure
+    penalty tripping a limit at once would pay better than inserting. The default penalty, 20 =
+    1 / (1 - gamma) at gamma = 0.95, exceeds the discounted cost of any insertion (rewards >= -1
+    per step)."""
+    gamma = 0.95
+    rew = FuzzyReward(PAPER)
+    assert rew.failure_penalty == 20.0 == make_reward({"kind": "time"}).failure_penalty
+    stop = float(rew(step([1.0], [2.0], [160.0], [1.0], failed=True, steps=1))[0])
+    last = float(rew(step([40.0], [2.0], [5.0], [0.1], success=True, steps=50))[0])
+    slowest_success = sum(-(gamma**k) for k in range(49)) + gamma**49 * last
+    assert stop < slowest_success
+    no_penalty = FuzzyReward(PAPER, failure_penalty=0.0)
+    assert (
+        float(no_penalty(step([1.0], [2.0], [160.0], [1.0], failed=True, steps=1))[0])
+        > slowest_success
+    )  # the perverse incentive the penalty removes
