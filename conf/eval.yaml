@@ -14,4 +14,4 @@ hydra:
   job:
     chdir: false
   run:
-    dir: ${run}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${mddpg_or:${run},outputs/eval_without_run}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}

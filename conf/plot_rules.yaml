@@ -21,6 +21,6 @@ hydra:
   job:
     chdir: false
   run:
-    dir: outputs/plot_rules/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/plot_rules/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:
-    dir: multirun/plot_rules/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/plot_rules/${now:%Y-%m-%d_%H-%M-%S-%f}

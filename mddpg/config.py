@@ -17,9 +17,11 @@ RULES_DIR = REPO_ROOT / "rules"
 
 
 def register_resolvers() -> None:
-    """Register the ``mddpg_root`` resolver (idempotent)."""
+    """Register the ``mddpg_root`` and ``mddpg_or`` resolvers (idempotent)."""
     if not OmegaConf.has_resolver("mddpg_root"):
         OmegaConf.register_new_resolver("mddpg_root", lambda: str(REPO_ROOT))
+    if not OmegaConf.has_resolver("mddpg_or"):  # the first value that is set: ${mddpg_or:${a},b}
+        OmegaConf.register_new_resolver("mddpg_or", lambda value, default: value or default)
 
 
 def group_source(group: str, package: str | None = None) -> str:

@@ -103,6 +103,10 @@ def episode_seed(seed: int, episode: int) -> int:
     return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
 
 
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Fail early with the key and what is allowed; Hydra already rejects unknown keys."""
     t, a = cfg["train"], cfg["agent"]
@@ -112,15 +116,43 @@ def check_config(cfg: Mapping[str, Any]) -> None:
         "train.checkpoint_every": t["checkpoint_every"],
         "agent.batch_size": a["batch_size"],
         "agent.replay_size": a["replay_size"],
+        "agent.critic_state_width": a["critic_state_width"],
+        "agent.critic_action_width": a["critic_action_width"],
         "eval.episodes": cfg["eval"]["episodes"],
         "train.threads": t["threads"],
     }
     for key, value in positive_ints.items():
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        if not _is_int(value) or value < 1:
             raise TrainConfigError(f"{key}: expected a whole number >= 1, found {value!r}")
+    for key, value in (("seed", cfg["seed"]), ("eval.seed", cfg["eval"]["seed"])):
+        if not _is_int(value):
+            raise TrainConfigError(f"{key}: expected a whole number, found {value!r}")
+    for key, value in (
+        ("agent.batch_norm", a["batch_norm"]),
+        ("train.progress", t["progress"]),
+        ("train.tensorboard", t["tensorboard"]),
+    ):
+        if not isinstance(value, bool):
+            raise TrainConfigError(f"{key}: expected true or false, found {value!r}")
+    for key in ("actor_hidden", "critic_hidden"):
+        widths = a[key]
+        if not isinstance(widths, (list, tuple)) or not all(_is_int(w) and w >= 1 for w in widths):
+            raise TrainConfigError(
+                f"agent.{key}: expected a list of layer widths >= 1, found {widths!r}"
+            )
+    l2 = a["critic_l2"]
+    if isinstance(l2, bool) or not isinstance(l2, (int, float)) or l2 < 0:
+        raise TrainConfigError(f"agent.critic_l2: expected a number >= 0, found {l2!r}")
+    needed = max(a["batch_size"], t["warmup"]) if _is_int(t["warmup"]) else a["batch_size"]
+    if needed > a["replay_size"]:
+        raise TrainConfigError(
+            f"agent.replay_size={a['replay_size']} can never hold the "
+            f"{needed} transitions that agent.batch_size / train.warmup need "
+            "before the first update"
+        )
     for key in ("updates", "warmup"):
         value = t[key]
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        if not _is_int(value) or value < 0:
             raise TrainConfigError(f"train.{key}: expected a whole number >= 0, found {value!r}")
     for key in ("actor_lr", "critic_lr", "tau", "gamma"):
         value = a[key]

@@ -27,7 +27,8 @@ episode:
 start:
   mode: random                               # random | robustness | exact
   xy: 0.1                                    # code: U(-0.1, 0.1) mm
-  depth: [0.5, 2.0]                          # tips this far below the top face (mm)
+  depth: [0.5, 2.0]                          # tips this far below the top face (mm); our choice:
+                                             # the code starts 3 mm above and descends to contact
   angles: [0.1, 0.1, 0.1]                    # code: U(-0.1, 0.1) on each axis
   min_force: 1.0                             # "contact detected": max |F_i| >= 1 N (noise-free)
   max_tries: 100                             # rounds of redrawing rejected poses

@@ -34,8 +34,13 @@ def main(cfg: DictConfig) -> None:
     try:
         if not cfg.runs:
             raise ValueError("runs: give run or sweep folders, e.g. 'runs=[outputs/train/<time>]'")
-        runs = find_runs([Path(p) for p in cfg.runs])
-        window = int(cfg.window)
+        given = [cfg.runs] if isinstance(cfg.runs, str) else list(cfg.runs)
+        runs = find_runs([Path(p) for p in given])
+        window = cfg.window
+        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+            raise ValueError(f"window: expected a whole number of episodes >= 1, found {window!r}")
+        if not isinstance(cfg.each, bool):
+            raise ValueError(f"each: expected true or false, found {cfg.each!r}")
         groups: dict[str, list] = defaultdict(list)
         for k, run in enumerate(runs):
             metrics = load_metrics(run / "metrics.csv")

@@ -19,7 +19,8 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from mddpg.analysis.traces import plot_traces
-from mddpg.config import CONF_DIR, register_resolvers
+from mddpg.config import CONF_DIR, group_source, register_resolvers
+from mddpg.envs import load_task
 from mddpg.evaluate import EpisodeTrace, run_episode, zero_policy
 from mddpg.registration import make_env
 
@@ -53,6 +54,12 @@ def main(cfg: DictConfig) -> None:
     c = OmegaConf.to_container(cfg, resolve=True)
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
+        out = str(c["out"])
+        if Path(out).name != out or not out.endswith(".png"):
+            raise ValueError(
+                f"out: expected a file name ending in .png (it is written into the run folder), "
+                f"found {out!r}"
+            )
         if c["run"]:
             from mddpg.train import CHECKPOINT, build, load_checkpoint, restore
 
@@ -67,16 +74,17 @@ def main(cfg: DictConfig) -> None:
             policies = {"mddpg": trained, "p_controller": zero_policy}
             title = f"{c['run']} / {c['start']}"
         else:
-            env = make_env(task=c["task"], controller=c["controller"])
+            task = load_task(c["task"], source=group_source("task"))
+            env = make_env(task=task, controller=c["controller"])
             policies = {"p_controller" if c["controller"] else "zero increments": zero_policy}
-            title = f"{c['task']} / {c['controller']} / {c['start']}"
+            title = f"{task.name} / {c['controller']} / {c['start']}"
         traces = {
             name: run_episode(env, pol, int(c["seed"]), c["start"], c["pose"])
             for name, pol in policies.items()
         }
     except (ValueError, FileNotFoundError) as exc:
         raise SystemExit(f"error: {exc}") from None
-    figure = plot_traces(traces, out_dir / c["out"], title)
+    figure = plot_traces(traces, out_dir / out, title)
     write_trace_csv(traces, figure.with_suffix(".csv"))
     for name, t in traces.items():
         outcome = "success" if t.success else t.reason

@@ -158,3 +158,27 @@ def test_experiments_compose() -> None:
     robot = composed(["exp=robot", "train.episodes=7"])
     assert robot["train"]["updates_every"] == 1 and robot["train"]["episodes"] == 7
     assert robot["controller"]["f_ref"]["z"] == 70.0
+
+
+@pytest.mark.parametrize(
+    "override,message",
+    [
+        ("agent.batch_norm=no", "agent.batch_norm: expected true or false, found 'no'"),
+        ("train.progress=maybe", "train.progress: expected true or false"),
+        ("agent.batch_size=100000", "agent.replay_size=10000 can never hold the 100000"),
+        ("train.warmup=20000", "can never hold the 20000 transitions"),
+        ("agent.critic_l2=-1", "agent.critic_l2: expected a number >= 0, found -1"),
+        ("agent.critic_l2=abc", "agent.critic_l2: expected a number >= 0, found 'abc'"),
+        ("agent.critic_hidden=[0]", "agent.critic_hidden: expected a list of layer widths >= 1"),
+        ("agent.critic_state_width=0", "agent.critic_state_width: expected a whole number >= 1"),
+        ("seed=abc", "seed: expected a whole number, found 'abc'"),
+        ("eval.start=robust", "eval.start: expected random or robustness, found 'robust'"),
+        ("agent.tau=2", "agent.tau: expected a number in (0, 1], found 2"),
+    ],
+)
+def test_check_config_names_the_key(override: str, message: str) -> None:
+    from mddpg.train import check_config
+
+    with pytest.raises(TrainConfigError) as info:
+        check_config(composed([override]))
+    assert message in str(info.value)
