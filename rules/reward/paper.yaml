@@ -14,7 +14,7 @@
 # - memberships: five triangles with equally spaced peaks, the end ones shoulders (as in the code,
 #   but without the code's wider smallest force/moment level).
 # Override any number from the command line, e.g.
-#   mddpg-plot-rules rules.sets.force_moment.grid.values.4.3=-0.5 rules.sets.reward.and=min
+#   mddpg-plot-rules rules.sets.force_moment.grid.values.4.3=0.5 rules.sets.reward.and=min
 description: MDDPG fuzzy reward, paper structure, product AND, corrected tables
 output: reward
 variables:
