@@ -29,7 +29,7 @@ import math
 import os
 import time
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -252,34 +252,33 @@ def restore(parts: Parts, state: Mapping[str, Any]) -> int:
     return int(state["episode"])
 
 
-def resumed_config(saved: Mapping[str, Any], current: Mapping[str, Any]) -> dict[str, Any]:
-    """The saved run's config with only the :data:`RESUMABLE` keys taken from ``current``.
+def resumed_config(
+    saved: Mapping[str, Any], current: Mapping[str, Any], given: Sequence[str]
+) -> dict[str, Any]:
+    """The saved run's config, with the :data:`RESUMABLE` keys taken from ``current``.
 
-    Any other difference is an error naming the keys: a resumed run must be the same run.
+    ``given`` are the keys the user set for the resumed command (its command-line overrides, e.g.
+    ``["resume", "train.episodes"]``): any of them outside :data:`RESUMABLE` is an error naming
+    it, since a resumed run must be the same run. Everything else comes from the run itself, so
+    the original overrides need not be repeated.
     """
 
-    def flat(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-        out = {}
-        for k, v in d.items():
-            key = f"{prefix}{k}"
-            out.update(flat(v, key + ".") if isinstance(v, Mapping) else {key: v})
-        return out
+    def resumable(key: str) -> bool:
+        return any(key == r or key.startswith(r + ".") for r in RESUMABLE)
 
-    resumable = lambda key: any(key == r or key.startswith(r + ".") for r in RESUMABLE)  # noqa: E731
-    a, b = flat(saved), flat(current)
-    differ = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k) and not resumable(k))
-    if differ:
-        shown = ", ".join(f"{k} ({a.get(k)!r} in the run, {b.get(k)!r} now)" for k in differ[:5])
+    fixed = [k for k in given if not resumable(k)]
+    if fixed:
         raise TrainConfigError(
-            f"resume: the run was trained with other settings: {shown}; a "
-            f"resumed run may change only {', '.join(RESUMABLE)}"
+            f"resume: {', '.join(fixed)} cannot change when a run is resumed (it keeps the "
+            f"settings it was trained with); a resumed run may change only "
+            f"{', '.join(RESUMABLE)}"
         )
     merged = dict(saved)
-    for key in ("train", "eval"):
-        merged[key] = dict(saved[key])
+    merged["train"] = dict(saved["train"])
     for key in ("episodes", "progress", "tensorboard", "checkpoint_every"):
         merged["train"][key] = current["train"][key]
     merged["eval"] = dict(current["eval"])
+    merged["resume"] = current.get("resume")
     return merged
 
 
@@ -556,7 +555,8 @@ def main(cfg: DictConfig) -> dict[str, Any] | None:
         if plain.get("resume"):
             run_dir = Path(plain["resume"])
             resume_state = load_checkpoint(run_dir / CHECKPOINT)
-            plain = resumed_config(resume_state["config"], plain)
+            given = [o.lstrip("+~").split("=", 1)[0] for o in HydraConfig.get().overrides.task]
+            plain = resumed_config(resume_state["config"], plain, given)
             print(
                 f"resuming {run_dir} at episode {resume_state['episode']}"
                 f" (this command's config and log: {out_dir})"

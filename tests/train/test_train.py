@@ -105,7 +105,8 @@ def test_resume_equals_one_long_run(tmp_path: Path) -> None:
     lines = metrics.read_text().splitlines()
     extra = [lines[-1].replace("19,", "20,", 1), lines[-1].replace("19,", "21,", 1)]
     metrics.write_text("\n".join([*lines, *extra]) + "\n")
-    train(resumed_config(state["config"], cfg40), tmp_path / "split", resume_state=state)
+    merged = resumed_config(state["config"], cfg40, ["resume", "train.episodes"])
+    train(merged, tmp_path / "split", resume_state=state)
 
     long_rows = read_metrics(tmp_path / "long" / "metrics.csv")
     split_rows = read_metrics(tmp_path / "split" / "metrics.csv")
@@ -121,12 +122,62 @@ def test_resume_equals_one_long_run(tmp_path: Path) -> None:
 
 
 def test_resume_refuses_other_settings() -> None:
-    saved = composed(TINY)
-    now = composed([*TINY, "agent.tau=0.01", "train.episodes=40"])
-    with pytest.raises(TrainConfigError, match=r"agent.tau \(0.001 in the run, 0.01 now\)"):
-        resumed_config(saved, now)
-    merged = resumed_config(saved, composed([*TINY, "train.episodes=40"]))
-    assert merged["train"]["episodes"] == 40 and merged["agent"] == saved["agent"]
+    saved = composed([*TINY, "agent.tau=0.01"])
+    now = composed([*TINY, "train.episodes=40"])
+    with pytest.raises(TrainConfigError, match=r"resume: agent.tau, task cannot change"):
+        resumed_config(saved, now, ["resume", "agent.tau", "task", "train.episodes"])
+    # the original overrides need not be repeated: the run keeps its own settings
+    merged = resumed_config(saved, now, ["resume", "train.episodes"])
+    assert merged["train"]["episodes"] == 40 and merged["agent"]["tau"] == 0.01
+    assert merged["agent"] == saved["agent"] and merged["train"]["updates"] == 5
+
+
+def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    first = subprocess.run(
+        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={run}", *TINY, "train.episodes=6"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert first.returncode == 0, first.stderr[-2000:]
+    again = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mddpg.train",
+            f"hydra.run.dir={tmp_path / 'again'}",
+            f"resume={run}",
+            "train.episodes=8",
+            "train.progress=false",
+            "eval.episodes=1",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"resuming {run} at episode 6" in again.stdout
+    rows = read_metrics(run / "metrics.csv")
+    assert [int(r["episode"]) for r in rows] == list(range(8))
+    assert load_checkpoint(run / CHECKPOINT)["config"]["train"]["updates_every"] == 5
+    refused = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mddpg.train",
+            f"hydra.run.dir={tmp_path / 'no'}",
+            f"resume={run}",
+            "agent.tau=0.5",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert refused.returncode != 0 and "agent.tau cannot change" in refused.stderr
 
 
 def test_bad_values_get_one_clear_error(tmp_path: Path) -> None:
