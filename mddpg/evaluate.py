@@ -201,6 +201,19 @@ def main(cfg: DictConfig) -> None:
     try:
         if not cfg.run:
             raise ValueError("run: give the run folder to test, e.g. run=outputs/train/<time>")
+        for key in ("episodes", "seed"):
+            value = cfg[key]
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int)
+                or (key == "episodes" and value < 1)
+            ):
+                raise ValueError(
+                    f"{key}: expected a whole number"
+                    f"{' >= 1' if key == 'episodes' else ''}, found {value!r}"
+                )
+        if cfg.start not in ("random", "robustness"):
+            raise ValueError(f"start: expected random or robustness, found {cfg.start!r}")
         run_dir = Path(cfg.run)
         state = load_checkpoint(run_dir / CHECKPOINT)
         saved = dict(state["config"])
