@@ -155,7 +155,7 @@ def test_term_bank_without_plateau_terms() -> None:
 
 
 FLOATS = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
-# breakpoints on a 1/64 grid: no point lies within 1e-30 of a vertical edge (see the xfail below)
+# breakpoints on a 1/64 grid, so that points land exactly on breakpoints and vertical edges too
 GRID_FLOATS = st.integers(-6400, 6400).map(lambda k: k / 64)
 
 
