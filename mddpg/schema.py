@@ -1,0 +1,264 @@
+"""One schema mechanism and one error format for every config of the project.
+
+Every YAML table and app config (task, controller, exploration, reward, the apps' composed
+configs) is a pydantic model built on :class:`Schema`: types, unknown and missing keys, NaN and
+inf (always refused) and ranges (``Field(gt=0)``) are declared on the fields; cross-field checks
+live in one ``model_validator`` per model and raise :class:`Invalid` naming the key. A mistake
+becomes one :class:`ConfigError` line::
+
+    conf/task/my_task.yaml: contact.frictoin: unknown key; allowed: friction, stiffness (did you mean 'friction'?)
+
+This module is the bottom of the package: it imports nothing of the project, so every room
+(the fuzzy engine included) may use it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import typing
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Strict, StrictBool, StrictInt, ValidationError
+
+__all__ = [
+    "Bool",
+    "ConfigError",
+    "Int",
+    "Invalid",
+    "Num",
+    "Schema",
+    "allowed_list",
+    "describe",
+    "did_you_mean",
+    "is_finite_number",
+    "read_yaml",
+    "validate",
+]
+
+Num = Annotated[float, Strict()]  # a finite int or float (booleans and strings refused)
+Int = StrictInt
+Bool = StrictBool
+
+M = TypeVar("M", bound="Schema")
+
+
+class ConfigError(ValueError):
+    """A mistake in a config file or override: ``<source>: <key>: <what is wrong>``.
+
+    ``source`` names the file (and the overrides that touched it), ``key`` the dotted key path
+    inside it (``""`` for the whole file); the message says what was found and what is allowed,
+    with a "did you mean" where a name is close.
+    """
+
+    def __init__(self, source: str, key: str, message: str) -> None:
+        self.source = source
+        self.key = key
+        self.detail = message
+        where = f"{source}: {key}" if key else source
+        super().__init__(f"{where}: {message}")
+
+
+class Invalid(ValueError):
+    """Raised inside a model validator: ``key`` is relative to the model, ``message`` as above."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        self.message = message
+        super().__init__(f"{key}: {message}")
+
+
+def did_you_mean(name: object, allowed: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest allowed name, or ``""``."""
+    matches = difflib.get_close_matches(str(name), [str(a) for a in allowed], n=1, cutoff=0.5)
+    return f" (did you mean '{matches[0]}'?)" if matches else ""
+
+
+def allowed_list(allowed: Iterable[Any]) -> str:
+    """Comma-separated names, for messages."""
+    return ", ".join(str(a) for a in allowed)
+
+
+def describe(value: object) -> str:
+    """What a value is, in words, for messages (``the number nan``, ``a list of 3``...)."""
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, str):
+        return f"the text '{value}'"
+    if isinstance(value, int | float):
+        return f"the number {value}"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, Sequence):
+        return f"a list of {len(value)}"
+    return type(value).__name__
+
+
+class Schema(BaseModel):
+    """Base of every config model: unknown keys refused, NaN/inf refused, frozen."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+# ---------------------------------------------------------------------- errors
+def _join(prefix: str, loc: Sequence[int | str]) -> str:
+    out = prefix
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out = f"{out}.{part}" if out else str(part)
+    return out
+
+
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic models an annotation can hold (through Optional, list, tuple, dict, ...)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    out: list[type[BaseModel]] = []
+    for arg in typing.get_args(annotation):
+        out.extend(_models_in(arg))
+    return out
+
+
+def _model_at(model: type[BaseModel], loc: Sequence[int | str]) -> type[BaseModel] | None:
+    """The model that holds the last key of ``loc`` (for the allowed keys of an unknown one)."""
+    current: type[BaseModel] | None = model
+    for part in loc:
+        if current is None:
+            return None
+        if isinstance(part, int):
+            continue
+        field = current.model_fields.get(str(part))
+        if field is None:
+            return None
+        inner = _models_in(field.annotation)
+        current = inner[0] if inner else None
+    return current
+
+
+_TYPE_WORDS = {
+    "float_type": "a number",
+    "int_type": "a whole number",
+    "bool_type": "true or false",
+    "string_type": "a text",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+    "model_attributes_type": "a mapping",
+    "finite_number": "a finite number",
+    "int_from_float": "a whole number",
+}
+_BOUND_WORDS = {
+    "greater_than": ">",
+    "greater_than_equal": ">=",
+    "less_than": "<",
+    "less_than_equal": "<=",
+}
+
+
+def _message(model: type[BaseModel], err: Mapping[str, Any]) -> tuple[list[int | str], str]:
+    """(key path, message) of one pydantic error."""
+    loc = [p for p in err["loc"] if not (isinstance(p, str) and "[" in p)]  # union branch tags
+    kind, value, ctx = err["type"], err.get("input"), err.get("ctx") or {}
+    if kind == "missing":
+        return loc, "missing key"
+    if kind == "extra_forbidden":
+        parent = _model_at(model, loc[:-1])
+        names = list(parent.model_fields) if parent is not None else []
+        return loc, (
+            f"unknown key; allowed: {allowed_list(names)}{did_you_mean(loc[-1], names)}"
+            if names
+            else "unknown key"
+        )
+    if kind == "value_error" and isinstance(ctx.get("error"), Invalid):
+        inner: Invalid = ctx["error"]
+        extra = [p for p in inner.key.split(".") if p] if inner.key else []
+        return loc + extra, inner.message
+    if kind == "literal_error":
+        options = [o.strip().strip("'") for o in ctx.get("expected", "").replace(" or ", ", ").split(",")]
+        return loc, (
+            f"found {describe(value)}; allowed: {' | '.join(options)}{did_you_mean(value, options)}"
+        )
+    if kind in _BOUND_WORDS:
+        bound = next(iter(ctx.values()))
+        return loc, f"found {describe(value)}; allowed: a number {_BOUND_WORDS[kind]} {bound}"
+    if kind in ("too_short", "too_long"):
+        n_min, n_max = ctx.get("min_length"), ctx.get("max_length")
+        return loc, f"found {describe(value)}; allowed: a list of {n_max or n_min} or " + (
+            "fewer" if kind == "too_long" else "more"
+        ) + " items"
+    if kind in _TYPE_WORDS:
+        return loc, f"found {describe(value)}; allowed: {_TYPE_WORDS[kind]}"
+    return loc, f"found {describe(value)}; {err['msg']}"
+
+
+def validate(model: type[M], raw: Any, source: str, prefix: str = "") -> M:
+    """``raw`` (a mapping from YAML or a composed config) as ``model``, or one :class:`ConfigError`.
+
+    ``source`` names the file; ``prefix`` the key path of ``raw`` inside it (e.g. ``"task"``).
+    Where several keys are wrong, the first one is reported.
+    """
+    if isinstance(raw, model):
+        return raw
+    try:
+        return model.model_validate(raw)
+    except ValidationError as exc:
+        errors = exc.errors()
+        # a value error names the real problem; a union reports every branch, so prefer it
+        first = next((e for e in errors if e["type"] == "value_error"), errors[0])
+        loc, message = _message(model, first)
+        raise ConfigError(source, _join(prefix, loc), message) from None
+
+
+# ---------------------------------------------------------------------- YAML
+def read_yaml(path: str | Path, label: str | None = None) -> Any:
+    """Parse a YAML file; a syntax error or a duplicate key is one :class:`ConfigError` naming
+    the file and the line."""
+    import yaml
+
+    path = Path(path)
+    label = label or str(path)
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise ConfigError(
+                    f"{label}, line {line}",
+                    str(key),
+                    f"duplicate key (first given at line {seen[key]}); give each key once",
+                )
+            seen[key] = line
+        return loader.construct_mapping(node)
+
+    _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(label, "", f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{label}, line {mark.line + 1}" if mark is not None else label
+        problem = " ".join(str(p) for p in (exc.context, exc.problem) if p)
+        raise ConfigError(where, "", f"YAML syntax error: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(label, "", f"YAML syntax error: {exc}") from None
+
+
+def is_finite_number(value: object) -> bool:
+    """True for an int or float that is neither NaN nor infinite (booleans are not numbers)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
