@@ -1,6 +1,14 @@
 """Pure-numpy physics of pegs and holes (batched), gymnasium environments, task variants."""
 
-from mddpg.envs.config import START_MODES, TaskConfig, TaskConfigError, load_task
+from mddpg.envs.config import (
+    START_MODES,
+    EnvArgumentError,
+    TaskConfig,
+    TaskConfigError,
+    TaskConfigWarning,
+    TaskSchema,
+    load_task,
+)
 from mddpg.envs.sim import (
     REASONS,
     ActionMap,
@@ -18,11 +26,14 @@ __all__ = [
     "START_MODES",
     "ActionMap",
     "BatchedPegInHole",
+    "EnvArgumentError",
     "Geometry",
     "RewardFn",
     "StepData",
     "TaskConfig",
     "TaskConfigError",
+    "TaskConfigWarning",
+    "TaskSchema",
     "forces_batch",
     "forces_one",
     "load_task",

@@ -9,9 +9,15 @@ default). ``reset(options={"pose": [...]})`` starts from an exact pose, ``option
 
 Info keys after a step: ``depth`` (mm, min over pegs), ``peg_depth``, ``f_max``, ``m_max`` (N,
 Nm, measured), ``prev_f_max``, ``prev_m_max`` (previous step's), ``dz`` (executed z translation
-towards the goal, mm, positive = deeper), ``success``, ``failed``, ``reason`` (``""``,
-``"success"``, ``"force_limit"``, ``"moment_limit"``, ``"max_steps"``), ``steps``,
-``executed_action`` and ``expert_action`` (what the zero revision would execute, ``a_e``).
+towards the goal, mm, positive = deeper), ``success``, ``failed``, ``reason`` (text, the same
+type in both front ends: ``""``, ``"success"``, ``"force_limit"``, ``"moment_limit"``,
+``"max_steps"``; an array of them in the vector env), ``reason_code`` (its index in
+:data:`mddpg.envs.REASONS`, for fast counting), ``steps``, ``executed_action`` and
+``expert_action`` (what the zero revision would execute, ``a_e``).
+
+Both front ends take the reward function as given (``reward_fn=None``: reward 0);
+``gymnasium.make`` / ``make_vec`` give them the paper's fuzzy reward by default
+(:mod:`mddpg.registration`). A wrong reset option raises :class:`mddpg.envs.EnvArgumentError`.
 """
 
 from __future__ import annotations
@@ -22,8 +28,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from mddpg.envs.config import TaskConfig
+from mddpg.envs.config import EnvArgumentError, TaskConfig
 from mddpg.envs.sim import (
+    REASON_ARRAY,
     REASONS,
     ActionMap,
     BatchedPegInHole,
@@ -33,8 +40,28 @@ from mddpg.envs.sim import (
     forces_one,
     sample_start,
 )
+from mddpg.schema import describe, did_you_mean
 
 __all__ = ["PegInHoleEnv", "PegInHoleVectorEnv"]
+
+RESET_OPTIONS = ("pose", "start")
+
+
+def _check_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    options = options or {}
+    if not isinstance(options, dict):
+        raise EnvArgumentError(
+            "reset", "options", f"found {describe(options)}; allowed: a dict with keys pose, start"
+        )
+    for key in options:
+        if key not in RESET_OPTIONS:
+            raise EnvArgumentError(
+                "reset options",
+                str(key),
+                f"unknown option; allowed: {', '.join(RESET_OPTIONS)}"
+                f"{did_you_mean(key, RESET_OPTIONS)}",
+            )
+    return options
 
 
 def _spaces(task: TaskConfig, amap: ActionMap):
@@ -101,10 +128,7 @@ class PegInHoleEnv(_Common, gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = options or {}
-        unknown = set(options) - {"pose", "start"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; allowed: pose, start")
+        options = _check_options(options)
         p = sample_start(
             self.task, self.geom, self.np_random, 1, options.get("start"), options.get("pose")
         )
@@ -142,7 +166,7 @@ class PegInHoleEnv(_Common, gym.Env):
         success = depth >= t.goal_depth and not failed
         terminated = success or failed
         truncated = self.steps >= t.k_max and not terminated
-        reason = REASONS[1 if success else 2 if over_f else 3 if over_m else 4 if truncated else 0]
+        code = 1 if success else 2 if over_f else 3 if over_m else 4 if truncated else 0
         dz = -ex[2]
         if self.reward_fn is None:
             reward = 0.0
@@ -172,7 +196,8 @@ class PegInHoleEnv(_Common, gym.Env):
             "dz": dz,
             "success": success,
             "failed": failed,
-            "reason": reason,
+            "reason": REASONS[code],
+            "reason_code": code,
             "steps": self.steps,
             "executed_action": ex,
             "expert_action": expert,
@@ -208,10 +233,7 @@ class PegInHoleVectorEnv(_Common, VectorEnv):
         self._pose = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        options = options or {}
-        unknown = set(options) - {"pose", "start"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; allowed: pose, start")
+        options = _check_options(options)
         if seed is not None:
             self.action_space.seed(seed)
         self._start, self._pose = options.get("start"), options.get("pose")
@@ -231,6 +253,7 @@ class PegInHoleVectorEnv(_Common, VectorEnv):
             term = term & ~done
             trunc = trunc & ~done
             info = _info_after_reset(info, rinfo, done)
+        info["reason"] = REASON_ARRAY[info["reason_code"]]
         self._done = term | trunc
         return obs, rew, term, trunc, info
 
@@ -245,7 +268,7 @@ def _info_after_reset(info: dict, reset_info: dict, done: np.ndarray) -> dict:
             value[done] = reset_info[key][done]
         elif key in ("prev_f_max", "prev_m_max"):
             value[done] = reset_info[key[5:]][done]
-        else:  # success, failed, reason, steps, dz, executed_action, expert_action
+        else:  # success, failed, reason_code, steps, dz, executed_action, expert_action
             value[done] = 0
         out[key] = value
     return out

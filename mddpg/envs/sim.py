@@ -12,7 +12,9 @@ One step (both paths, same order of operations):
 5. contact forces at the new pose (:mod:`mddpg.envs.contact`), then sensor noise (Eq. 24
    additive, or the authors' multiplicative) and an optional clip of Fz;
 6. depth, success (every peg at the goal depth), failure (a force or moment component beyond the
-   safety limits) and truncation at K_max; the reward from the injected ``reward_fn`` (0 without).
+   safety limits) and truncation at K_max; the reward from the injected ``reward_fn`` (0 without:
+   this core and :mod:`mddpg.envs.gym_env` take the reward as given; ``gymnasium.make`` defaults
+   to the paper's fuzzy reward, see :mod:`mddpg.registration`).
 
 Random numbers: per step one ``standard_normal((N, 6))`` draw for the action noise (only if its
 std is not zero) followed by one for the sensor noise (only if enabled), from one
@@ -28,7 +30,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from mddpg.envs.config import TaskConfig
+from mddpg.envs.config import TaskConfig, TaskConfigError, check_start_option, show
 from mddpg.envs.contact import NUMPY, SCALAR, PegGeometry, contact_batch, peg_contact, rotation
 
 __all__ = [
@@ -44,7 +46,9 @@ __all__ = [
 ]
 
 REASONS = ("", "success", "force_limit", "moment_limit", "max_steps")
-"""Why an episode ended: index 0 = still running."""
+"""Why an episode ended: ``info["reason"]`` (text) and ``info["reason_code"]`` (the index here;
+0 = still running)."""
+REASON_ARRAY = np.array(REASONS)
 
 
 @runtime_checkable
@@ -182,26 +186,20 @@ def sample_start(
     ``Px, Py ~ U(-xy, xy)``, tips ``U(depth)`` mm below the top face, ``Oi ~ U(-angles_i,
     angles_i)``; a pose is kept if its noise-free max force component is at least ``min_force``
     and below the safety limits; the others are redrawn, at most ``max_tries`` rounds, else
-    ``RuntimeError``. ``robustness`` (Section VI-B): coaxial pose at ``robustness.depth``, then
-    rotated by ``rotate_z`` deg about base Z through O' and shifted ``shift_y`` mm along Y.
-    ``exact``: ``pose`` (or ``start.pose``) for every environment.
+    :class:`TaskConfigError` naming the start keys. ``robustness`` (Section VI-B): coaxial pose
+    at ``robustness.depth``, then rotated by ``rotate_z`` deg about base Z through O' and shifted
+    ``shift_y`` mm along Y. ``exact``: ``pose`` (or ``start.pose``) for every environment. A
+    ``pose`` given wins over ``mode``; a wrong ``mode`` or ``pose`` raises
+    :class:`mddpg.envs.EnvArgumentError`.
     """
-    mode = mode or task.start_mode
-    if mode == "exact" or pose is not None:
-        p = pose if pose is not None else task.start_pose
-        if p is None:
-            raise ValueError("start mode 'exact' needs a pose [Px, Py, Pz, Ox, Oy, Oz]")
-        p = np.asarray(p, dtype=float)
-        if p.shape != (6,):
-            raise ValueError(f"pose must have 6 values [Px, Py, Pz, Ox, Oy, Oz], got {p.shape}")
-        return np.tile(p, (n, 1))
+    mode, p = check_start_option(task, mode, pose)
+    if p is not None:
+        return np.tile(np.array(p, dtype=float), (n, 1))
     if mode == "robustness":
         p = np.array(task.nominal_pose(task.robust_depth))
         p[1] += task.robust_shift_y
         p[5] += task.robust_rotate_z
         return np.tile(p, (n, 1))
-    if mode != "random":
-        raise ValueError(f"unknown start mode {mode!r}; allowed: random | robustness | exact")
     out = np.empty((n, 6))
     todo = np.arange(n)
     lim = np.array([task.start_xy, task.start_xy, 0.0, *task.start_angles])
@@ -221,10 +219,16 @@ def sample_start(
         todo = todo[~ok]
         if todo.size == 0:
             return out
-    raise RuntimeError(
-        f"task '{task.name}': no start pose in contact (max force >= {task.start_min_force} N) "
-        f"and within the safety limits after {task.start_max_tries} rounds; widen start.xy / "
-        "start.angles / start.depth or lower start.min_force"
+    t = task
+    raise TaskConfigError(
+        t.source,
+        "start",
+        f"no start pose in contact (noise-free max |F| >= start.min_force = {t.start_min_force:g}"
+        f" N, below episode.max_force = {t.max_force:g} N and episode.max_moment = "
+        f"{t.max_moment:g} Nm) in start.max_tries = {t.start_max_tries} rounds, found "
+        f"start.xy = {t.start_xy:g} mm, start.depth = {show(t.start_depth)} mm, start.angles = "
+        f"{show(t.start_angles)} deg; allowed: ranges that reach contact (widen start.xy, "
+        "start.depth or start.angles, lower start.min_force or raise start.max_tries)",
     )
 
 
@@ -305,6 +309,9 @@ class BatchedPegInHole:
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """One step of every environment: ``action`` (N, 6) -> ``(obs (N, 12), reward (N,),
+        terminated (N,), truncated (N,), info)``; ``info["reason_code"]`` (N,) int8 indexes
+        :data:`REASONS` (the gymnasium front ends add the text ``info["reason"]``)."""
         t = self.task
         a = np.minimum(np.maximum(action, self.action_map.low), self.action_map.high)
         executed, expert = self.action_map.map(a, self.fm)
@@ -326,7 +333,7 @@ class BatchedPegInHole:
         success = (depth >= t.goal_depth) & ~failed
         terminated = success | failed
         truncated = (self.steps >= t.k_max) & ~terminated
-        reason = np.select([success, over_f, over_m, truncated], [1, 2, 3, 4], default=0).astype(
+        code = np.select([success, over_f, over_m, truncated], [1, 2, 3, 4], default=0).astype(
             np.int8
         )
         dz = -executed[:, 2]
@@ -358,7 +365,7 @@ class BatchedPegInHole:
             "dz": dz,
             "success": success,
             "failed": failed,
-            "reason": reason,
+            "reason_code": code,
             "steps": self.steps,
             "executed_action": executed,
             "expert_action": expert,

@@ -1,16 +1,9 @@
-"""The P force controller (Eqs. 6-7) and controller tables."""
+"""The P force controller (Eqs. 6-7) and the direct action map (mddpg/control/p_force.py)."""
 
 import numpy as np
 import pytest
 
-from mddpg.control import ControllerConfigError, PForceController, load_controller
-
-
-def test_tables_load():
-    t = load_controller("paper_sim")
-    assert t.kp == (0.003, 0.003, 0.02, 0.01, 0.01, 0.01) and t.b == 0.2
-    assert t.f_ref[2] == 100.0
-    assert load_controller("authors_code").kp[2] == 0.015
+from mddpg.control import DirectActionMap, PForceController
 
 
 def test_eq6_eq7_and_clamp():
@@ -33,18 +26,24 @@ def test_free_peg_descends_2mm():
     assert ex[0, 2] == pytest.approx(-2.0)
 
 
-def test_bad_tables():
-    good = {
-        "kp": dict.fromkeys(["x", "y", "z", "rx", "ry", "rz"], 0.1),
-        "f_ref": dict.fromkeys(["x", "y", "z", "rx", "ry", "rz"], 0.0),
-        "b": 0.2,
-        "step_limit": {"translation": 1.0, "rotation": 1.0},
-    }
-    load_controller(good)
-    bad = {**good, "kp": {**good["kp"], "zz": 1.0}}
-    with pytest.raises(ControllerConfigError, match="did you mean"):
-        load_controller(bad)
-    with pytest.raises(ControllerConfigError, match="'b'.*positive number"):
-        load_controller({**good, "b": -1})
-    with pytest.raises(ControllerConfigError, match="did you mean 'paper_sim'"):
-        load_controller("paper_sm")
+def test_controller_from_a_mapping_and_a_loaded_table():
+    c = PForceController("authors_code")
+    assert c.table.name == "authors_code" and c.kp[2] == 0.015
+    np.testing.assert_array_equal(c.low, -0.2)
+    np.testing.assert_array_equal(c.high, 0.2)
+    again = PForceController(c.table)
+    assert again.table is c.table
+
+
+def test_direct_action_map_passes_the_action_through():
+    d = DirectActionMap(2.0, 0.25)
+    np.testing.assert_array_equal(d.high, [2, 2, 2, 0.25, 0.25, 0.25])
+    a = np.array([[0.5, -1.0, 2.0, 0.1, 0.0, -0.2]])
+    ex, expert = d.map(a, np.ones((1, 6)))
+    np.testing.assert_array_equal(ex, a)
+    np.testing.assert_array_equal(expert, 0.0)
+    assert d.map_one(a[0].tolist(), [0.0] * 6) == (a[0].tolist(), [0.0] * 6)
+
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="translation: found"):
+            DirectActionMap(bad)

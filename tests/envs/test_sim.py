@@ -9,7 +9,6 @@ from mddpg.envs import (
     BatchedPegInHole,
     Geometry,
     StepData,
-    TaskConfigError,
     forces_batch,
     load_task,
 )
@@ -108,7 +107,8 @@ def test_scalar_env_equals_batched_n1_with_noise():
         o1, _, _, _, i1 = env.step(a)
         o2, _, _, _, i2 = sim.step(a[None])
         np.testing.assert_allclose(o1, o2[0], rtol=1e-12, atol=1e-12)
-        assert i1["reason"] == REASONS[i2["reason"][0]]
+        assert i1["reason"] == REASONS[i2["reason_code"][0]]
+        assert i1["reason_code"] == i2["reason_code"][0]
 
 
 def test_batched_equals_one_by_one():
@@ -168,30 +168,6 @@ def test_variant_loads_and_p_controller_succeeds_from_coaxial(name):
     assert len(info["peg_depth"]) == {"single_peg": 1, "triple_peg": 3, "quad_peg": 4}.get(name, 2)
 
 
-def test_config_errors_are_clear():
-    with pytest.raises(TaskConfigError, match=r"did you mean 'friction'"):
-        load_task("dual_peg", **{"contact.fricton": 0.1})
-    with pytest.raises(TaskConfigError, match=r"contact.stiffness.*number > 0"):
-        load_task("dual_peg", **{"contact.stiffness": -1})
-    with pytest.raises(TaskConfigError, match=r"did you mean 'random'"):
-        load_task("dual_peg", **{"start.mode": "randon"})
-    with pytest.raises(TaskConfigError, match=r"did you mean 'dual_peg'"):
-        load_task("dual_pge")
-    with pytest.raises(TaskConfigError, match=r"dual_peg.yaml: key 'pegs.diameter\[0\]'"):
-        load_task("dual_peg", **{"pegs.diameter": 31.0})
-    with pytest.raises(TaskConfigError, match=r"bounds.low.*list of 12"):
-        load_task("dual_peg", **{"bounds.low": [0.0]})
-    with pytest.raises(TaskConfigError, match=r"missing key 'episode.k_max'"):
-        raw = {"episode": {"goal_depth": 40.0, "max_force": 1.0, "max_moment": 1.0}}
-        import yaml
-
-        from mddpg.envs.config import task_dir
-
-        full = yaml.safe_load((task_dir() / "dual_peg.yaml").read_text())
-        full["episode"] = raw["episode"]
-        load_task(full)
-
-
 def test_authors_variant_stalls_on_the_robustness_start_as_in_the_paper():
     """The code's Fz clip at 100 N = F_ref makes a_e_z = 0 on the top face: the P controller
     cannot reduce Fz and runs out of steps (the paper's Section VI-B failure)."""
@@ -217,7 +193,8 @@ def test_vector_env_info_after_autoreset_describes_the_fresh_start():
     obs, rew, term, trunc, info = v.step(np.zeros((3, 6)))
     fresh = obs[ended]
     assert not info["success"][ended].any() and not info["failed"][ended].any()
-    assert (info["reason"][ended] == 0).all() and (info["steps"][ended] == 0).all()
+    assert (info["reason"][ended] == "").all() and (info["steps"][ended] == 0).all()
+    assert (info["reason_code"][ended] == 0).all()
     np.testing.assert_allclose(info["depth"][ended], v.sim.peg_depth[ended].min(axis=1))
     assert (info["depth"][ended] < 5.0).all()  # a start pose, not the finished insertion
     np.testing.assert_allclose(info["f_max"][ended], np.abs(fresh[:, 6:9]).max(axis=1))
