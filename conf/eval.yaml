@@ -9,9 +9,7 @@ start: random            # random | robustness
 seed: 12345
 
 hydra:
-  searchpath:
-    - file://${mddpg_root:}
   job:
     chdir: false
   run:
-    dir: ${mddpg_or:${run},outputs/eval_without_run}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${mddpg_eval_dir:${run}}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}   # inside the run

@@ -49,12 +49,11 @@ eval:
   seed: 12345                # start poses and noise of the final comparison
 
 hydra:
-  searchpath:
-    - file://${mddpg_root:}
   job:
     chdir: false
-  run:
-    dir: outputs/train/${now:%Y-%m-%d_%H-%M-%S-%f}
+  run:                       # a resumed run writes into its own folder (no new one)
+    dir: ${mddpg_run_dir:${resume},outputs/train/${now:%Y-%m-%d_%H-%M-%S-%f}}
+  output_subdir: ${mddpg_output_subdir:${resume}}   # .hydra, or .hydra/resume_<time>
   sweep:
     dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -1,236 +1,70 @@
-"""Deterministic tests of policies on the same start poses, and ``mddpg-eval``.
+"""``mddpg-eval run=<run folder>``: a trained run's policy and the P controller side by side.
 
-A *policy* maps a raw observation ``[P, O, F, M]`` (12,) to the revision ``a`` in [-b, b]^6; the
-zero policy is the P force controller alone ("the agent before training equals the P controller").
-Every policy in a comparison runs episode ``i`` from ``reset(seed=seed + i)``, so all see the same
-start pose and the same noise draws.
+Both run from the same start poses (episode ``i`` from ``reset(seed=seed + i)``); results go to
+``<run>/eval/<start>_<time>/``: ``eval_<start>_episodes.csv``, ``_summary.csv``/``.txt`` and
+``_forces.png``. The test protocol itself is :mod:`mddpg.runs.evaluation`.
 """
 
 from __future__ import annotations
 
-import csv
-import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-import hydra
-import numpy as np
-from omegaconf import DictConfig
+from pydantic import Field
 
-from mddpg.config import CONF_DIR, register_resolvers
-
-Policy = Callable[[np.ndarray], np.ndarray]
-
-SUMMARY_KEYS = (
-    "success_rate",
-    "mean_steps",
-    "mean_return",
-    "mean_force",
-    "peak_force",
-    "mean_moment",
-    "peak_moment",
+from mddpg.cli import hydra_app
+from mddpg.runs.evaluation import (  # noqa: F401  (re-exported for users of mddpg.evaluate)
+    EpisodeTrace,
+    evaluate_policies,
+    format_summary,
+    run_test_episode,
+    summarise,
+    write_results,
+    zero_policy,
 )
+from mddpg.schema import ConfigError, Int, Schema, validate
 
 
-@dataclass
-class EpisodeTrace:
-    """One test episode: arrays of ``steps + 1`` rows (start state, then after each step)."""
+class EvalAppSchema(Schema):
+    """``conf/eval.yaml``."""
 
-    seed: int
-    success: bool
-    reason: str
-    steps: int
-    ret: float
-    depth: np.ndarray = field(repr=False)  # (T,) mm
-    force: np.ndarray = field(repr=False)  # (T, 3) N
-    moment: np.ndarray = field(repr=False)  # (T, 3) Nm
-
-    @property
-    def f_max(self) -> np.ndarray:
-        """(T + 1,) max |F| per state, N."""
-        return np.abs(self.force).max(axis=1) if len(self.force) else np.zeros(0)
-
-    @property
-    def m_max(self) -> np.ndarray:
-        """(T + 1,) max |M| per state, Nm."""
-        return np.abs(self.moment).max(axis=1) if len(self.moment) else np.zeros(0)
+    run: str | None
+    episodes: Int = Field(ge=1)
+    start: Literal["random", "robustness"]
+    seed: Int
 
 
-def zero_policy(obs: np.ndarray) -> np.ndarray:
-    """The P controller alone: no revision."""
-    return np.zeros(6, dtype=np.float32)
+def evaluate_run(run_dir: Path, episodes: int, start: str, seed: int, out_dir: Path) -> Any:
+    """Rebuild ``run_dir``'s parts from its checkpoint (weights restored) and compare."""
+    from mddpg.runs.compose import build
+    from mddpg.runs.evaluation import compare_with_p_controller
+    from mddpg.runs.files import CHECKPOINT, load_checkpoint, restore
 
-
-def run_episode(
-    env: Any, policy: Policy, seed: int, start: str | None = None, pose: Any = None
-) -> EpisodeTrace:
-    """Run one episode of ``policy`` from ``env.reset(seed=seed)`` until it ends.
-
-    ``start`` overrides the task's start condition, ``pose`` gives an exact start pose. The
-    trace's arrays have ``steps + 1`` rows: the start state, then the state after each step.
-    """
-    options: dict[str, Any] = {}
-    if start:
-        options["start"] = start
-    if pose is not None:
-        options["pose"] = list(pose)
-    obs, info = env.reset(seed=seed, options=options or None)
-    depth, force, moment, ret = [info["depth"]], [obs[6:9]], [obs[9:12]], 0.0
-    while True:
-        obs, reward, terminated, truncated, info = env.step(policy(obs))
-        ret += float(reward)
-        depth.append(info["depth"])
-        force.append(obs[6:9])
-        moment.append(obs[9:12])
-        if terminated or truncated:
-            break
-    return EpisodeTrace(
-        seed=seed,
-        success=bool(info["success"]),
-        reason=str(info["reason"]),
-        steps=int(info["steps"]),
-        ret=ret,
-        depth=np.array(depth),
-        force=np.array(force),
-        moment=np.array(moment),
+    state = load_checkpoint(run_dir / CHECKPOINT)
+    saved = dict(state["config"])
+    parts = build(saved, {"app": f"{run_dir / CHECKPOINT} (the run's config)"})
+    restore(parts, state)
+    summaries = compare_with_p_controller(
+        parts, episodes, seed, start, out_dir, prefix=f"eval_{start}", run_name=run_dir.name
     )
+    print(f"trained for {state['episode']} episodes; wrote results to {out_dir}")
+    return summaries
 
 
-def evaluate_policies(
-    env: Any, policies: Mapping[str, Policy], episodes: int, seed: int, start: str | None = None
-) -> dict[str, list[EpisodeTrace]]:
-    """Each policy on the same ``episodes`` start poses (seeds ``seed .. seed + episodes - 1``)."""
-    return {
-        name: [run_episode(env, pol, seed + i, start) for i in range(episodes)]
-        for name, pol in policies.items()
-    }
-
-
-def summarise(traces: list[EpisodeTrace]) -> dict[str, float]:
-    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over the states
-    after each step of all episodes (the start states, the same for every policy, left out)."""
-    f = np.concatenate([t.f_max[1:] for t in traces]) if traces else np.zeros(0)
-    m = np.concatenate([t.m_max[1:] for t in traces]) if traces else np.zeros(0)
-    nan = math.nan
-    return {
-        "success_rate": float(np.mean([t.success for t in traces])) if traces else nan,
-        "mean_steps": float(np.mean([t.steps for t in traces])) if traces else nan,
-        "mean_return": float(np.mean([t.ret for t in traces])) if traces else nan,
-        "mean_force": float(f.mean()) if f.size else nan,
-        "peak_force": float(f.max()) if f.size else nan,
-        "mean_moment": float(m.mean()) if m.size else nan,
-        "peak_moment": float(m.max()) if m.size else nan,
-    }
-
-
-def format_summary(results: Mapping[str, list[EpisodeTrace]], title: str) -> str:
-    """A side-by-side table of :func:`summarise` for every policy."""
-    names = list(results)
-    rows = [title, f"{'':16}" + "".join(f"{n:>16}" for n in names)]
-    sums = {n: summarise(results[n]) for n in names}
-    for key in SUMMARY_KEYS:
-        rows.append(f"{key:16}" + "".join(f"{sums[n][key]:16.4g}" for n in names))
-    return "\n".join(rows)
-
-
-def write_results(
-    out_dir: Path, results: Mapping[str, list[EpisodeTrace]], prefix: str = "eval"
-) -> list[Path]:
-    """``<prefix>_episodes.csv`` (one row per policy and episode), ``<prefix>_summary.csv``
-    and ``<prefix>_forces.png`` (the first episode's traces of every policy, like Figs. 11-12)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    episodes = out_dir / f"{prefix}_episodes.csv"
-    with episodes.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(
-            [
-                "policy",
-                "episode",
-                "seed",
-                "success",
-                "reason",
-                "steps",
-                "return",
-                "peak_force",
-                "peak_moment",
-                "final_depth",
-            ]
-        )
-        for name, traces in results.items():
-            for i, t in enumerate(traces):
-                w.writerow(
-                    [
-                        name,
-                        i,
-                        t.seed,
-                        int(t.success),
-                        t.reason,
-                        t.steps,
-                        f"{t.ret:.6g}",
-                        f"{t.f_max[1:].max(initial=0):.6g}",
-                        f"{t.m_max[1:].max(initial=0):.6g}",
-                        f"{t.depth[-1] if len(t.depth) else math.nan:.6g}",
-                    ]
-                )
-    summary = out_dir / f"{prefix}_summary.csv"
-    with summary.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["policy", *SUMMARY_KEYS])
-        for name, traces in results.items():
-            s = summarise(traces)
-            w.writerow([name, *(f"{s[k]:.6g}" for k in SUMMARY_KEYS)])
-    figure = out_dir / f"{prefix}_forces.png"
-    from mddpg.analysis.traces import plot_traces
-
-    plot_traces({name: traces[0] for name, traces in results.items() if traces}, figure)
-    return [episodes, summary, figure]
-
-
-register_resolvers()
-
-
-@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="eval")
-def main(cfg: DictConfig) -> None:
-    """``mddpg-eval run=<run folder>``: the trained policy and the P controller side by side."""
+@hydra_app("eval", schema=EvalAppSchema)
+def main(cfg: Any) -> None:
+    """Hydra entry point of ``mddpg-eval``."""
     from hydra.core.hydra_config import HydraConfig
 
-    from mddpg.train import CHECKPOINT, build, load_checkpoint, restore
+    from mddpg.config import to_plain
 
-    try:
-        if not cfg.run:
-            raise ValueError("run: give the run folder to test, e.g. run=outputs/train/<time>")
-        for key in ("episodes", "seed"):
-            value = cfg[key]
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int)
-                or (key == "episodes" and value < 1)
-            ):
-                raise ValueError(
-                    f"{key}: expected a whole number"
-                    f"{' >= 1' if key == 'episodes' else ''}, found {value!r}"
-                )
-        if cfg.start not in ("random", "robustness"):
-            raise ValueError(f"start: expected random or robustness, found {cfg.start!r}")
-        run_dir = Path(cfg.run)
-        state = load_checkpoint(run_dir / CHECKPOINT)
-        saved = dict(state["config"])
-        saved["eval"] = {
-            "episodes": int(cfg.episodes),
-            "start": str(cfg.start),
-            "seed": int(cfg.seed),
-        }
-        parts = build(saved)
-        restore(parts, state)
-        out_dir = Path(HydraConfig.get().runtime.output_dir)
-        from mddpg.train import final_evaluation
-
-        final_evaluation(parts, saved, out_dir, prefix=f"eval_{cfg.start}")
-        print(f"trained for {state['episode']} episodes; wrote results to {out_dir}")
-    except (ValueError, FileNotFoundError) as exc:
-        raise SystemExit(f"error: {exc}") from None
+    app = validate(EvalAppSchema, to_plain(cfg), "conf/eval.yaml")
+    if not app.run:
+        raise ConfigError(
+            "conf/eval.yaml", "run", "missing; give the run folder, e.g. run=outputs/train/<time>"
+        )
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir)
 
 
 if __name__ == "__main__":

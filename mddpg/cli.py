@@ -1,0 +1,196 @@
+"""What every Hydra command of the project shares: one-line errors and the app decorator.
+
+``@hydra_app("train")`` wraps a task function like ``@hydra.main`` and turns every mistake a user
+can make (a wrong group option, an unknown key, an override that does not parse, a YAML error, a
+:class:`mddpg.schema.ConfigError` raised by the project's own checks) into one line on stderr
+and exit code 1. Anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import re
+from collections.abc import Callable
+from typing import Any
+
+from mddpg.schema import ConfigError, did_you_mean
+
+__all__ = ["format_hydra_error", "hydra_app", "register_run_resolvers"]
+
+
+def _schema_keys(schema: Any, dotted: str) -> list[str] | None:
+    """The keys a pydantic ``schema`` allows beside the last part of ``dotted``, if known."""
+    from mddpg.schema import model_at
+
+    if schema is None:
+        return None
+    parts = dotted.split(".")
+    parent = model_at(schema, parts[:-1]) if parts[:-1] else schema
+    return list(parent.model_fields) if parent is not None else None
+
+
+def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
+    """One line for an error Hydra or OmegaConf raised while composing a config."""
+    from hydra.errors import MissingConfigException, OverrideParseException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
+        missing = str(exc.missing_cfg_file)
+        group, _, name = missing.rpartition("/")
+        options = [str(o) for o in (exc.options or [])]
+        if group and options:
+            return (
+                f"{group}={name}: no such option; allowed: {', '.join(options)}"
+                f"{did_you_mean(name, options)}"
+            )
+        return f"{missing}: no such config; {_first_line(str(exc))}"
+    inner = _config_error_cause(exc)
+    if inner is not None:
+        return str(inner)
+    if isinstance(exc, OverrideParseException):
+        return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
+    cause = exc.__cause__ or exc.__context__
+    full_key = getattr(cause, "full_key", None) or getattr(exc, "full_key", None)
+    if full_key and isinstance(cause or exc, OmegaConfBaseException):
+        key = str(full_key)
+        last = key.rsplit(".", 1)[-1]
+        allowed = _schema_keys(schema, key)
+        if "not in struct" in str(cause) or "Could not override" in str(exc):
+            tail = (
+                f"; allowed: {', '.join(allowed)}{did_you_mean(last, allowed)}"
+                if allowed
+                else ""
+            )
+            return f"{key}: unknown key{tail}"
+        return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
+    yaml_error = _yaml_cause(exc)
+    if yaml_error is not None:
+        return yaml_error
+    return _first_line(str(exc))
+
+
+def _config_error_cause(exc: BaseException) -> ConfigError | None:
+    """A project ConfigError raised inside Hydra (e.g. by a resolver), if any."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, ConfigError):
+            return seen
+        seen = seen.__cause__ or seen.__context__
+    return None
+
+
+def _yaml_cause(exc: BaseException) -> str | None:
+    import yaml
+
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, yaml.MarkedYAMLError):
+            mark = seen.problem_mark or seen.context_mark
+            where = f"{mark.name}, line {mark.line + 1}" if mark is not None else "a YAML file"
+            problem = " ".join(str(p) for p in (seen.context, seen.problem) if p)
+            return f"{where}: YAML error: {problem}"
+        seen = seen.__cause__ or seen.__context__
+    return None
+
+
+def _first_line(text: str) -> str:
+    lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
+    out = lines[0] if lines else str(text)
+    return re.sub(r"\s+", " ", out)
+
+
+def _resume_dir(resume: Any, default: str) -> str:
+    """``hydra.run.dir``: the resumed run's folder (checked to hold a checkpoint), or ``default``."""
+    if not resume:
+        return default
+    from pathlib import Path
+
+    from mddpg.runs.files import CHECKPOINT, ResumeError
+
+    folder = Path(str(resume))
+    if not (folder / CHECKPOINT).is_file():
+        raise ResumeError(
+            "resume",
+            "",
+            f"found '{resume}': no {CHECKPOINT} there"
+            + ("" if folder.is_dir() else " (no such folder)")
+            + "; allowed: a run folder written by mddpg-train",
+        )
+    return str(folder)
+
+
+def _eval_dir(run: Any) -> str:
+    """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
+    from pathlib import Path
+
+    from mddpg.runs.files import CHECKPOINT, ResumeError
+
+    if not run:
+        raise ResumeError(
+            "conf/eval.yaml", "run", "missing; give the run folder, e.g. run=outputs/train/<time>"
+        )
+    if not (Path(str(run)) / CHECKPOINT).is_file():
+        raise ResumeError(
+            "conf/eval.yaml",
+            "run",
+            f"found '{run}': no {CHECKPOINT} there; allowed: a run folder written by mddpg-train",
+        )
+    return str(run)
+
+
+def _output_subdir(resume: Any) -> str:
+    """``hydra.output_subdir``: ``.hydra``, or ``.hydra/resume_<time>`` for a resumed run (the
+    run's own ``.hydra/`` is kept as it was)."""
+    import time
+
+    return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}" if resume else ".hydra"
+
+
+def register_run_resolvers() -> None:
+    """``${mddpg_run_dir:${resume},<default>}`` and ``${mddpg_output_subdir:${resume}}``."""
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("mddpg_run_dir"):
+        OmegaConf.register_new_resolver("mddpg_run_dir", _resume_dir)
+    if not OmegaConf.has_resolver("mddpg_eval_dir"):
+        OmegaConf.register_new_resolver("mddpg_eval_dir", _eval_dir)
+    if not OmegaConf.has_resolver("mddpg_output_subdir"):
+        OmegaConf.register_new_resolver("mddpg_output_subdir", _output_subdir)
+
+
+def hydra_app(
+    config_name: str, schema: Any = None
+) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
+    """``@hydra.main`` for the project's commands, with one-line errors (see module docstring).
+
+    ``schema`` (a pydantic model of the composed config) names the allowed keys when an
+    override names an unknown one.
+    """
+
+    def decorate(task: Callable[[Any], Any]) -> Callable[[], Any]:
+        import hydra
+        from hydra.errors import HydraException
+        from omegaconf.errors import OmegaConfBaseException
+
+        from mddpg.config import CONF_DIR, register_resolvers
+
+        register_resolvers()
+        register_run_resolvers()
+        hydra_main = hydra.main(
+            version_base="1.3", config_path=str(CONF_DIR), config_name=config_name
+        )(task)
+
+        @functools.wraps(task)
+        def main() -> Any:
+            os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # errors reach us, not Hydra's printer
+            try:
+                return hydra_main()
+            except ConfigError as exc:
+                raise SystemExit(f"error: {exc}") from None
+            except (HydraException, OmegaConfBaseException) as exc:
+                raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+
+        return main
+
+    return decorate

@@ -1,0 +1,261 @@
+"""The composition root: the one place that turns a composed config into the parts of a run.
+
+:func:`check_config` validates the whole composed config (the app's own keys against
+:class:`TrainAppSchema`, then every table: task, controller, reward, fuzzy rules, exploration)
+before anything is printed or built; :func:`build` makes the objects the loop uses. The config
+shape is ``conf/train.yaml``::
+
+    seed, resume, agent: {...}, train: {...}, eval: {...}
+    task: conf/task/<name>.yaml          controller: rules/controller/<name>.yaml
+    reward: conf/reward/<name>.yaml      reward_rules: rules/reward/<name>.yaml
+    exploration: {kind}                  exploration_rules: rules/exploration/<name>.yaml
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from mddpg.schema import Bool, ConfigError, Int, Invalid, Num, Schema, validate
+
+__all__ = [
+    "AgentSchema",
+    "EvalSchema",
+    "Parts",
+    "TrainAppSchema",
+    "TrainSchema",
+    "Tables",
+    "build",
+    "check_config",
+    "make_action_map",
+]
+
+OBS_DIM, ACT_DIM = 12, 6
+EVAL_STARTS = ("random", "robustness")
+
+
+class AgentSchema(Schema):
+    """``agent``: networks (Section II-C) and the DDPG update (Table I)."""
+
+    actor_hidden: list[Int] = Field(min_length=1)
+    critic_state_width: Int = Field(ge=1)
+    critic_action_width: Int = Field(ge=1)
+    critic_hidden: list[Int] = Field(min_length=1)
+    batch_norm: Bool
+    batch_size: Int = Field(ge=1)
+    actor_lr: Num = Field(gt=0, le=1)
+    critic_lr: Num = Field(gt=0, le=1)
+    tau: Num = Field(gt=0, le=1)
+    gamma: Num = Field(gt=0, lt=1)
+    critic_l2: Num = Field(ge=0)
+    replay_size: Int = Field(ge=1)
+
+    @model_validator(mode="after")
+    def _widths(self) -> AgentSchema:
+        for key in ("actor_hidden", "critic_hidden"):
+            for i, w in enumerate(getattr(self, key)):
+                if w < 1:
+                    raise Invalid(f"{key}[{i}]", f"found {w}; allowed: a layer width >= 1")
+        return self
+
+
+class TrainSchema(Schema):
+    """``train``: the schedule (Section V-B) and the run's logging."""
+
+    episodes: Int = Field(ge=1)
+    updates_every: Int = Field(ge=1)
+    updates: Int = Field(ge=0)
+    warmup: Int = Field(ge=0)
+    checkpoint_every: Int = Field(ge=1)
+    progress: Bool
+    tensorboard: Bool
+    threads: Int = Field(ge=1)
+
+
+class EvalSchema(Schema):
+    """``eval``: the final deterministic comparison with the P controller."""
+
+    episodes: Int = Field(ge=1)
+    start: Literal["random", "robustness"]
+    seed: Int
+
+
+class ExplorationKindSchema(Schema):
+    """``exploration``: which strategy (conf/exploration/<name>.yaml)."""
+
+    kind: str
+
+
+class TrainAppSchema(Schema):
+    """The composed ``conf/train.yaml``; the tables are checked by their own loaders."""
+
+    seed: Int
+    resume: str | None = None
+    agent: AgentSchema
+    train: TrainSchema
+    eval: EvalSchema
+    task: dict[str, Any]
+    controller: dict[str, Any]
+    reward: dict[str, Any]
+    reward_rules: dict[str, Any]
+    exploration: ExplorationKindSchema
+    exploration_rules: dict[str, Any]
+
+    @model_validator(mode="after")
+    def _replay_holds_a_batch(self) -> TrainAppSchema:
+        needed = max(self.agent.batch_size, self.train.warmup)
+        if needed > self.agent.replay_size:
+            raise Invalid(
+                "agent.replay_size",
+                f"found {self.agent.replay_size}; allowed: at least the {needed} transitions "
+                "that agent.batch_size and train.warmup need before the first update",
+            )
+        return self
+
+
+@dataclass(frozen=True)
+class Tables:
+    """The checked tables of a run (what :func:`check_config` returns)."""
+
+    app: TrainAppSchema
+    task: Any  # mddpg.envs.TaskConfig
+    controller: Any  # mddpg.control.ControllerTable
+    reward_table: Any  # mddpg.fuzzy.RuleSystem or None
+    exploration: Any  # mddpg.exploration.ExplorationBounds
+
+
+@dataclass
+class Parts:
+    """Everything the loop uses, built from one composed config."""
+
+    env: Any
+    reward: Any
+    agent: Any  # mddpg.agent.DDPG
+    replay: Any  # mddpg.agent.ReplayBuffer
+    explorer: Any  # mddpg.exploration.Explorer
+    normalize: Any  # mddpg.agent.BoundsNormalizer
+    sample_rng: Any  # numpy Generator for replay sampling
+
+
+def _label(sources: Mapping[str, str], key: str, default: str) -> str:
+    return sources.get(key) or default
+
+
+def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> Tables:
+    """Validate the whole composed config; raise one :class:`ConfigError` naming file and key.
+
+    ``sources`` label the groups (e.g. ``{"task": "conf/task/dual_peg.yaml", "app":
+    "conf/train.yaml with overrides ..."}``).
+    """
+    from mddpg.control import load_controller
+    from mddpg.envs import load_task
+    from mddpg.exploration import KINDS, parse_bounds
+    from mddpg.schema import did_you_mean
+
+    sources = dict(sources or {})
+    app = validate(TrainAppSchema, dict(cfg), _label(sources, "app", "train config"))
+    kind = app.exploration.kind
+    if kind not in KINDS:
+        raise ConfigError(
+            _label(sources, "exploration", "exploration"),
+            "kind",
+            f"found '{kind}'; allowed: {' | '.join(KINDS)}{did_you_mean(kind, KINDS)}",
+        )
+    task = load_task(cfg["task"], source=_label(sources, "task", "task"))
+    controller = load_controller(cfg["controller"], source=_label(sources, "controller", None))
+    table = None
+    if cfg["reward"].get("kind") == "fuzzy":
+        from mddpg.fuzzy import load_rule_system
+
+        table = load_rule_system(cfg["reward_rules"], name=sources.get("reward_rules"))
+    bounds = parse_bounds(
+        cfg["exploration_rules"], source=_label(sources, "exploration_rules", "exploration_rules")
+    )
+    return Tables(app, task, controller, table, bounds)
+
+
+def make_action_map(controller: Any = "paper_sim") -> Any:
+    """How the policy's output is executed: ``None`` -> direct pose increments; a controller
+    table name, path, mapping or ``ControllerTable`` -> the P controller it revises (Eq. 7); an
+    :class:`mddpg.envs.ActionMap` as given. Anything else is an ``EnvArgumentError``."""
+    from pathlib import Path
+
+    from mddpg.control import ControllerTable, DirectActionMap, PForceController
+    from mddpg.envs import ActionMap, EnvArgumentError
+    from mddpg.schema import describe
+
+    if controller is None:
+        return DirectActionMap()
+    if isinstance(controller, str | Path | Mapping | ControllerTable):
+        return PForceController(controller)
+    if isinstance(controller, ActionMap):
+        return controller
+    raise EnvArgumentError(
+        "controller",
+        "",
+        f"found {describe(controller)}; allowed: None, a controller table name, path or "
+        "mapping, a ControllerTable, or an ActionMap",
+    )
+
+
+def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> Parts:
+    """Check ``cfg`` (:func:`check_config`), then build environment, reward, agent, replay,
+    explorer and normaliser. Seeds derive from ``cfg["seed"]`` only."""
+    import numpy as np
+
+    from mddpg.agent import DDPG, BoundsNormalizer, DDPGConfig, NetworkConfig, ReplayBuffer
+    from mddpg.agent.networks import folded_policy
+    from mddpg.envs.gym_env import PegInHoleEnv
+    from mddpg.exploration import make_exploration
+    from mddpg.rewards import make_reward
+
+    sources = dict(sources or {})
+    t = check_config(cfg, sources)
+    a, seed = t.app.agent, t.app.seed
+    reward = make_reward(
+        cfg["reward"],
+        table=t.reward_table,
+        source=_label(sources, "reward", "reward"),
+        gamma=a.gamma,
+    )
+    env = PegInHoleEnv(t.task, make_action_map(t.controller), reward)
+    net = NetworkConfig(
+        obs_dim=OBS_DIM,
+        act_dim=ACT_DIM,
+        action_bound=t.controller.b,
+        actor_hidden=tuple(a.actor_hidden),
+        critic_state_width=a.critic_state_width,
+        critic_action_width=a.critic_action_width,
+        critic_hidden=tuple(a.critic_hidden),
+        batch_norm=a.batch_norm,
+    )
+    agent = DDPG(
+        DDPGConfig(
+            net=net,
+            batch_size=a.batch_size,
+            actor_lr=a.actor_lr,
+            critic_lr=a.critic_lr,
+            tau=a.tau,
+            gamma=a.gamma,
+            buffer_size=a.replay_size,
+            critic_l2=a.critic_l2,
+            num_threads=t.app.train.threads,
+        ),
+        seed=seed,
+    )
+    replay = ReplayBuffer(obs_dim=OBS_DIM, act_dim=ACT_DIM, capacity=a.replay_size)
+    rngs = np.random.SeedSequence([seed, 7]).spawn(2)
+    explorer = make_exploration(
+        t.app.exploration.kind,
+        t.exploration,
+        actor=agent.actor,
+        action_bound=t.controller.b,
+        gamma=a.gamma,
+        rng=np.random.default_rng(rngs[0]),
+        snapshot=folded_policy,
+    )
+    normalize = BoundsNormalizer(np.asarray(t.task.obs_low), np.asarray(t.task.obs_high))
+    return Parts(env, reward, agent, replay, explorer, normalize, np.random.default_rng(rngs[1]))

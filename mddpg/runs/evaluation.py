@@ -1,0 +1,223 @@
+"""Deterministic tests of policies on the same start poses (the paper's 50-test protocol).
+
+A *policy* maps a raw observation ``[P, O, F, M]`` (12,) to the revision ``a`` in [-b, b]^6; the
+zero policy is the P force controller alone ("the agent before training equals the P controller").
+Every policy in a comparison runs episode ``i`` from ``reset(seed=seed + i)``, so all see the same
+start pose and the same noise draws. No Hydra here: :mod:`mddpg.evaluate` is the app.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+SUMMARY_KEYS = (
+    "success_rate",
+    "mean_steps",
+    "mean_return",
+    "mean_force",
+    "peak_force",
+    "mean_moment",
+    "peak_moment",
+)
+
+
+@dataclass
+class EpisodeTrace:
+    """One test episode: arrays of ``steps + 1`` rows (start state, then after each step)."""
+
+    seed: int
+    success: bool
+    reason: str
+    steps: int
+    ret: float
+    depth: np.ndarray = field(repr=False)  # (T,) mm
+    force: np.ndarray = field(repr=False)  # (T, 3) N
+    moment: np.ndarray = field(repr=False)  # (T, 3) Nm
+
+    @property
+    def f_max(self) -> np.ndarray:
+        """(T + 1,) max |F| per state, N."""
+        return np.abs(self.force).max(axis=1) if len(self.force) else np.zeros(0)
+
+    @property
+    def m_max(self) -> np.ndarray:
+        """(T + 1,) max |M| per state, Nm."""
+        return np.abs(self.moment).max(axis=1) if len(self.moment) else np.zeros(0)
+
+
+def zero_policy(obs: np.ndarray) -> np.ndarray:
+    """The P controller alone: no revision."""
+    return np.zeros(6, dtype=np.float32)
+
+
+def run_test_episode(
+    env: Any, policy: Policy, seed: int, start: str | None = None, pose: Any = None
+) -> EpisodeTrace:
+    """Run one episode of ``policy`` from ``env.reset(seed=seed)`` until it ends.
+
+    ``start`` overrides the task's start condition, ``pose`` gives an exact start pose. The
+    trace's arrays have ``steps + 1`` rows: the start state, then the state after each step.
+    """
+    options: dict[str, Any] = {}
+    if start:
+        options["start"] = start
+    if pose is not None:
+        options["pose"] = list(pose)
+    obs, info = env.reset(seed=seed, options=options or None)
+    depth, force, moment, ret = [info["depth"]], [obs[6:9]], [obs[9:12]], 0.0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        ret += float(reward)
+        depth.append(info["depth"])
+        force.append(obs[6:9])
+        moment.append(obs[9:12])
+        if terminated or truncated:
+            break
+    return EpisodeTrace(
+        seed=seed,
+        success=bool(info["success"]),
+        reason=str(info["reason"]),
+        steps=int(info["steps"]),
+        ret=ret,
+        depth=np.array(depth),
+        force=np.array(force),
+        moment=np.array(moment),
+    )
+
+
+def evaluate_policies(
+    env: Any, policies: Mapping[str, Policy], episodes: int, seed: int, start: str | None = None
+) -> dict[str, list[EpisodeTrace]]:
+    """Each policy on the same ``episodes`` start poses (seeds ``seed .. seed + episodes - 1``)."""
+    return {
+        name: [run_test_episode(env, pol, seed + i, start) for i in range(episodes)]
+        for name, pol in policies.items()
+    }
+
+
+def summarise(traces: list[EpisodeTrace]) -> dict[str, float]:
+    """Success rate, mean steps and return, mean and peak of max |F| and max |M| over the states
+    after each step of all episodes (the start states, the same for every policy, left out)."""
+    f = np.concatenate([t.f_max[1:] for t in traces]) if traces else np.zeros(0)
+    m = np.concatenate([t.m_max[1:] for t in traces]) if traces else np.zeros(0)
+    nan = math.nan
+    return {
+        "success_rate": float(np.mean([t.success for t in traces])) if traces else nan,
+        "mean_steps": float(np.mean([t.steps for t in traces])) if traces else nan,
+        "mean_return": float(np.mean([t.ret for t in traces])) if traces else nan,
+        "mean_force": float(f.mean()) if f.size else nan,
+        "peak_force": float(f.max()) if f.size else nan,
+        "mean_moment": float(m.mean()) if m.size else nan,
+        "peak_moment": float(m.max()) if m.size else nan,
+    }
+
+
+def format_summary(results: Mapping[str, list[EpisodeTrace]], title: str) -> str:
+    """A side-by-side table of :func:`summarise` for every policy."""
+    names = list(results)
+    rows = [title, f"{'':16}" + "".join(f"{n:>16}" for n in names)]
+    sums = {n: summarise(results[n]) for n in names}
+    for key in SUMMARY_KEYS:
+        rows.append(f"{key:16}" + "".join(f"{sums[n][key]:16.4g}" for n in names))
+    return "\n".join(rows)
+
+
+def write_results(
+    out_dir: Path,
+    results: Mapping[str, list[EpisodeTrace]],
+    prefix: str = "eval",
+    plot: Mapping[str, Any] | None = None,
+) -> list[Path]:
+    """``<prefix>_episodes.csv`` (one row per policy and episode), ``<prefix>_summary.csv``
+    and ``<prefix>_forces.png`` (the first episode's traces of every policy, like Figs. 11-12;
+    ``plot`` are keyword arguments of :func:`mddpg.analysis.traces.plot_traces`)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    episodes = out_dir / f"{prefix}_episodes.csv"
+    with episodes.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "policy",
+                "episode",
+                "seed",
+                "success",
+                "reason",
+                "steps",
+                "return",
+                "peak_force",
+                "peak_moment",
+                "final_depth",
+            ]
+        )
+        for name, traces in results.items():
+            for i, t in enumerate(traces):
+                w.writerow(
+                    [
+                        name,
+                        i,
+                        t.seed,
+                        int(t.success),
+                        t.reason,
+                        t.steps,
+                        f"{t.ret:.6g}",
+                        f"{t.f_max[1:].max(initial=0):.6g}",
+                        f"{t.m_max[1:].max(initial=0):.6g}",
+                        f"{t.depth[-1] if len(t.depth) else math.nan:.6g}",
+                    ]
+                )
+    summary = out_dir / f"{prefix}_summary.csv"
+    with summary.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["policy", *SUMMARY_KEYS])
+        for name, traces in results.items():
+            s = summarise(traces)
+            w.writerow([name, *(f"{s[k]:.6g}" for k in SUMMARY_KEYS)])
+    figure = out_dir / f"{prefix}_forces.png"
+    from mddpg.analysis.traces import plot_traces
+
+    first = {name: traces[0] for name, traces in results.items() if traces}
+    plot_traces(first, figure, **dict(plot or {}))
+    return [episodes, summary, figure]
+
+
+def compare_with_p_controller(
+    parts: Any,
+    episodes: int,
+    seed: int,
+    start: str,
+    out_dir: Path,
+    prefix: str = "eval",
+    run_name: str = "",
+) -> dict[str, dict[str, float]]:
+    """The trained policy (deterministic, on normalised observations) and the P controller
+    alone (the zero revision) from the same start poses; writes :func:`write_results` files and
+    ``<prefix>_summary.txt``, prints the table, returns :func:`summarise` per policy."""
+    agent, norm, task = parts.agent, parts.normalize, parts.env.task
+
+    def trained(obs: np.ndarray) -> np.ndarray:
+        return agent.act(norm(obs))
+
+    results = evaluate_policies(
+        parts.env, {"mddpg": trained, "p_controller": zero_policy}, episodes, seed, start
+    )
+    title = f"{run_name or out_dir.name}: {task.name}, start={start}"
+    plot = {
+        "goal_depth": task.goal_depth,
+        "max_force": task.max_force,
+        "max_moment": task.max_moment,
+        "title": title,
+    }
+    write_results(out_dir, results, prefix=prefix, plot=plot)
+    text = format_summary(results, f"evaluation: {episodes} episodes, start={start}")
+    (out_dir / f"{prefix}_summary.txt").write_text(text + "\n")
+    print(text)
+    return {name: summarise(traces) for name, traces in results.items()}

@@ -1,0 +1,146 @@
+"""metrics.csv and checkpoints: atomic rewrites, the resume integrity check, the resume rules."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from mddpg.runs.files import (
+    MetricsWriter,
+    ResumeError,
+    atomic_write_text,
+    load_checkpoint,
+    prepare_resumed_metrics,
+    resumed_config,
+    save_checkpoint,
+)
+from mddpg.schema import ConfigError
+
+COLUMNS = ("episode", "steps", "wall_time")
+
+
+def write_rows(path: Path, episodes: list[int]) -> None:
+    w = MetricsWriter(path, COLUMNS)
+    for e in episodes:
+        w.write({"episode": e, "steps": 10 + e, "wall_time": 0.5 * e})
+    w.close()
+
+
+def episodes_in(path: Path) -> list[int]:
+    with path.open() as fh:
+        return [int(r["episode"]) for r in csv.DictReader(fh)]
+
+
+def test_a_new_run_refuses_to_overwrite_metrics(tmp_path: Path) -> None:
+    path = tmp_path / "metrics.csv"
+    write_rows(path, [0, 1])
+    with pytest.raises(ConfigError, match="refusing to overwrite"):
+        MetricsWriter(path, COLUMNS)
+    assert episodes_in(path) == [0, 1]
+
+
+def test_resume_keeps_rows_before_the_checkpoint_and_sets_the_rest_aside(tmp_path: Path) -> None:
+    path = tmp_path / "metrics.csv"
+    write_rows(path, list(range(8)))
+    prepare_resumed_metrics(path, COLUMNS, keep_episodes=5)
+    assert episodes_in(path) == [0, 1, 2, 3, 4]
+    aside = list(tmp_path.glob("metrics_dropped_*.csv"))
+    assert len(aside) == 1 and episodes_in(aside[0]) == [5, 6, 7]
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize(
+    ("episodes", "message"),
+    [
+        (list(range(50, 60)), "episodes 0-49 are missing"),  # a file cut short and rewritten
+        ([0, 1, 3, 4, 5], "episodes 2 are missing"),
+        ([0, 1, 1, 2, 3, 4], "repeated or out of order"),
+    ],
+)
+def test_resume_refuses_when_rows_before_the_checkpoint_are_missing(
+    tmp_path: Path, episodes: list[int], message: str
+) -> None:
+    path = tmp_path / "metrics.csv"
+    write_rows(path, episodes)
+    before = path.read_text()
+    with pytest.raises(ResumeError, match=message):
+        prepare_resumed_metrics(path, COLUMNS, keep_episodes=5 if len(episodes) < 10 else 50)
+    assert path.read_text() == before  # nothing rewritten
+
+
+def test_resume_refuses_a_missing_metrics_file(tmp_path: Path) -> None:
+    with pytest.raises(ResumeError, match="missing, but the checkpoint is at episode 3"):
+        prepare_resumed_metrics(tmp_path / "metrics.csv", COLUMNS, keep_episodes=3)
+
+
+def test_a_crash_during_a_rewrite_leaves_the_old_file_whole(tmp_path: Path, monkeypatch) -> None:
+    path = tmp_path / "metrics.csv"
+    write_rows(path, list(range(6)))
+    before = path.read_text()
+
+    def killed(src, dst):  # the process dies between writing the temporary file and the rename
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("mddpg.runs.files.os.replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        prepare_resumed_metrics(path, COLUMNS, keep_episodes=4)
+    assert path.read_text() == before
+    monkeypatch.undo()
+    prepare_resumed_metrics(path, COLUMNS, keep_episodes=4)  # a later resume still works
+    assert episodes_in(path) == [0, 1, 2, 3]
+
+
+def test_atomic_write_replaces_whole(tmp_path: Path) -> None:
+    path = tmp_path / "x.txt"
+    atomic_write_text(path, "a\n")
+    atomic_write_text(path, "b\n")
+    assert path.read_text() == "b\n" and not list(tmp_path.glob("*.tmp"))
+
+
+def test_checkpoint_round_trip_and_missing_folder(tmp_path: Path) -> None:
+    save_checkpoint(tmp_path / "checkpoint.pt", {"episode": 7, "wall_time": 1.5})
+    state = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert state["episode"] == 7 and state["wall_time"] == 1.5 and state["format"] == 2
+    with pytest.raises(ResumeError, match="no checkpoint.pt in this folder .the folder does not"):
+        load_checkpoint(tmp_path / "nope" / "checkpoint.pt")
+
+
+SAVED = {
+    "seed": 3,
+    "resume": None,
+    "train": {"episodes": 40, "checkpoint_every": 7, "progress": False, "tensorboard": False},
+    "eval": {"episodes": 5, "start": "random", "seed": 1},
+    "agent": {"tau": 0.01},
+}
+CURRENT = {  # the defaults of a resume command
+    "seed": 0,
+    "resume": "run",
+    "train": {"episodes": 1000, "checkpoint_every": 100, "progress": True, "tensorboard": True},
+    "eval": {"episodes": 50, "start": "robustness", "seed": 12345},
+    "agent": {"tau": 0.001},
+}
+
+
+def test_resume_alone_keeps_every_setting_of_the_run() -> None:
+    """``resume=<run>`` alone: the run's own episodes, checkpoint_every, progress, tensorboard
+    and eval, not the defaults (the bug: train.episodes reset to 1000)."""
+    merged = resumed_config(SAVED, CURRENT, ["resume"])
+    assert merged["train"] == SAVED["train"]
+    assert merged["eval"] == SAVED["eval"]
+    assert merged["seed"] == 3 and merged["agent"] == {"tau": 0.01}
+    assert merged["resume"] == "run"
+
+
+def test_resume_takes_the_resumable_keys_given_again() -> None:
+    merged = resumed_config(SAVED, CURRENT, ["resume", "train.episodes", "eval.start"])
+    assert merged["train"]["episodes"] == 1000
+    assert merged["train"]["checkpoint_every"] == 7
+    assert merged["eval"] == {"episodes": 5, "start": "robustness", "seed": 1}
+    assert SAVED["train"]["episodes"] == 40  # the saved config is not modified
+
+
+def test_resume_refuses_other_keys() -> None:
+    with pytest.raises(ResumeError, match=r"resume: agent.tau: cannot change"):
+        resumed_config(SAVED, CURRENT, ["resume", "agent.tau"])
