@@ -5,8 +5,6 @@ pool: [seed]        # overrides that do not split groups: runs differing only in
 each: true          # also one panel figure per run
 
 hydra:
-  searchpath:
-    - file://${mddpg_root:}
   job:
     chdir: false
   run:

@@ -16,8 +16,6 @@ plot:
                           # inputs not given are held at the middle of their universe
 
 hydra:
-  searchpath:
-    - file://${mddpg_root:}
   job:
     chdir: false
   run:

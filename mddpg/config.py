@@ -1,8 +1,10 @@
 """Where the project's configs live, and the small Hydra glue every command shares.
 
-The Hydra apps compose ``conf/`` (primary configs) with ``rules/`` (rule tables, the config group
-``rules``): the repository root is put on Hydra's search path through the ``mddpg_root`` resolver
-used in each primary config (``hydra.searchpath: [file://${mddpg_root:}]``).
+The Hydra apps take their primary configs from the shipped ``conf/`` (:data:`CONF_DIR`: the
+checkout's ``conf/`` or the wheel's ``mddpg/_shipped/conf``) and compose them with the rule
+tables (the config group ``rules``). mddpg's Hydra plugin
+(``hydra_plugins/mddpg_searchpath``) puts the user's ``./conf`` and ``./rules`` (or those of
+``$MDDPG_CONFIG_PATH``) before the shipped ones: see :mod:`mddpg.resources`.
 """
 
 from __future__ import annotations
@@ -11,25 +13,61 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+from mddpg.resources import ConfigNotFoundError, find_file, shipped_root
+
+REPO_ROOT = shipped_root()  # holds the shipped conf/ and rules/ (the checkout root in a checkout)
 CONF_DIR = REPO_ROOT / "conf"
 RULES_DIR = REPO_ROOT / "rules"
 
 
 def register_resolvers() -> None:
-    """Register the ``mddpg_root`` and ``mddpg_or`` resolvers (idempotent)."""
-    if not OmegaConf.has_resolver("mddpg_root"):
-        OmegaConf.register_new_resolver("mddpg_root", lambda: str(REPO_ROOT))
+    """Register the ``mddpg_or`` resolver and make sure mddpg's Hydra plugins are registered
+    (idempotent; call before ``hydra.main`` or ``initialize_config_dir``)."""
     if not OmegaConf.has_resolver("mddpg_or"):  # the first value that is set: ${mddpg_or:${a},b}
         OmegaConf.register_new_resolver("mddpg_or", lambda value, default: value or default)
+    register_plugins()
+
+
+def register_plugins() -> None:
+    """Register mddpg's search-path plugin and ``mddpg-rules://`` config source with Hydra when
+    its plugin scan did not find them (e.g. an editable install whose import hook hides the
+    ``hydra_plugins`` namespace from the scan). Idempotent."""
+    from hydra.core.plugins import Plugins
+    from hydra.plugins.search_path_plugin import SearchPathPlugin
+
+    plugins = Plugins.instance()
+    if any(c.__name__ == "MddpgSearchPathPlugin" for c in plugins.discover(SearchPathPlugin)):
+        return
+    from hydra_plugins.mddpg_searchpath.mddpg_searchpath import (
+        MddpgSearchPathPlugin,
+        RulesConfigSource,
+    )
+
+    plugins.register(RulesConfigSource)
+    plugins.register(MddpgSearchPathPlugin)
+
+
+def _source_file(group: str, choice: str) -> str:
+    """The file a group's choice was composed from, as Hydra finds it (user folders first):
+    relative to the working directory when inside it, else absolute."""
+    try:
+        path = find_file(group, choice).resolve()
+    except ConfigNotFoundError:
+        return f"{group}/{choice}.yaml"
+    try:
+        return path.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(path)
 
 
 def group_source(group: str, package: str | None = None) -> str:
     """Label naming the file a config group was composed from, for error messages.
 
-    ``group_source("rules")`` gives e.g. ``"rules/reward/paper.yaml"``, followed by the
-    command-line overrides that touched it (``"... with overrides rules.sets.x.and=min"``).
-    Outside a Hydra app it returns ``"<group>"``.
+    ``group_source("rules")`` gives e.g. ``"rules/reward/paper.yaml"`` (the path of the file
+    used: relative to the working directory when inside it, so a user's copy shows as such),
+    followed by the command-line overrides that touched it
+    (``"... with overrides rules.sets.x.and=min"``). Outside a Hydra app it returns
+    ``"<group>"``.
     """
     from hydra.core.hydra_config import HydraConfig
 
@@ -39,7 +77,7 @@ def group_source(group: str, package: str | None = None) -> str:
     choices = hc.runtime.choices
     choice = choices.get(f"{group}@{package}") if package else None
     choice = choice or choices.get(group)
-    label = f"{group}/{choice}.yaml" if choice else f"<{group}>"
+    label = _source_file(group, choice) if choice else f"<{group}>"
     prefix = f"{package or group}."
     touched = [o for o in hc.overrides.task if o.lstrip("+~").startswith(prefix)]
     if touched:

@@ -1,10 +1,17 @@
 """Where configs and rule tables are found: the user's folders first, then the shipped ones.
 
-The shipped ``conf/`` and ``rules/`` are the repository's top-level folders in a checkout and
-``mddpg/_shipped/{conf,rules}`` in an installed wheel. A user's own folders are searched first:
-``./conf`` and ``./rules`` in the working directory, or, when the environment variable
-:data:`ENV_VAR` is set, ``<dir>/conf`` and ``<dir>/rules`` of each folder it lists
-(``os.pathsep``-separated, first wins). ``mddpg-init`` copies the shipped folders to start from.
+The shipped ``conf/`` and ``rules/`` are the repository's top-level folders in a checkout (and in
+an editable install) and ``mddpg/_shipped/{conf,rules}`` in an installed wheel (``setup.py``
+copies them there at build time). A user's own folders are searched first: ``./conf`` and
+``./rules`` in the working directory, or, when the environment variable :data:`ENV_VAR` is set,
+``<dir>/conf`` and ``<dir>/rules`` of each folder it lists (``os.pathsep``-separated, first wins;
+the working directory is then not searched). ``mddpg-init`` copies the shipped folders to start
+from. The Hydra apps search the same folders in the same order
+(``hydra_plugins/mddpg_searchpath``).
+
+Groups: ``"task"`` (and any other folder of ``conf/``: ``"exp"``, ``"reward"``...) name files in
+``<conf>/<group>/``; ``"rules"`` names files in ``<rules>/`` by their sub-path
+(``"reward/paper"``); ``"rules/<sub>"`` names files in ``<rules>/<sub>/`` (``"paper"``).
 
 This module imports nothing of the project but :mod:`mddpg.schema`.
 """
@@ -29,6 +36,7 @@ __all__ = [
 
 ENV_VAR = "MDDPG_CONFIG_PATH"
 PACKAGE_DIR = Path(__file__).resolve().parent
+SUFFIXES = (".yaml", ".yml")
 
 
 class ConfigNotFoundError(ConfigError, FileNotFoundError):
@@ -36,75 +44,139 @@ class ConfigNotFoundError(ConfigError, FileNotFoundError):
 
 
 def shipped_root() -> Path:
-    """The folder holding the shipped ``conf/`` and ``rules/`` (wheel or checkout)."""
+    """The folder holding the shipped ``conf/`` and ``rules/``: ``mddpg/_shipped`` in a wheel,
+    else the checkout root (the parent of the package)."""
     inside = PACKAGE_DIR / "_shipped"
     return inside if (inside / "conf").is_dir() else PACKAGE_DIR.parent
 
 
 def user_roots() -> list[Path]:
-    """Folders whose ``conf/`` and ``rules/`` come before the shipped ones, in order."""
-    value = os.environ.get(ENV_VAR)
+    """Folders whose ``conf/`` and ``rules/`` come before the shipped ones, in order: those
+    listed by :data:`ENV_VAR` when it is set (and not empty), else the working directory."""
+    value = os.environ.get(ENV_VAR, "").strip()
     if value:
-        return [Path(p).expanduser().resolve() for p in value.split(os.pathsep) if p]
+        return [Path(p).expanduser().resolve() for p in value.split(os.pathsep) if p.strip()]
     return [Path.cwd().resolve()]
 
 
 def _dirs(kind: str) -> list[Path]:
+    """Every existing ``<root>/<kind>`` of the user's roots, then the shipped one (no repeats)."""
     shipped = (shipped_root() / kind).resolve()
-    found = [r / kind for r in user_roots() if (r / kind).is_dir() and (r / kind) != shipped]
-    return [*found, shipped]
+    out: list[Path] = []
+    for root in user_roots():
+        folder = (root / kind).resolve()
+        if folder.is_dir() and folder != shipped and folder not in out:
+            out.append(folder)
+    return [*out, shipped]
 
 
 def config_dirs() -> list[Path]:
-    """Every ``conf/`` folder searched, the user's first."""
+    """Every ``conf/`` folder searched, the user's first, the shipped one last."""
     return _dirs("conf")
 
 
 def rules_dirs() -> list[Path]:
-    """Every ``rules/`` folder searched, the user's first."""
+    """Every ``rules/`` folder searched, the user's first, the shipped one last."""
     return _dirs("rules")
 
 
 def _group_dirs(group: str) -> list[Path]:
     """``"task"`` -> ``<conf>/task`` folders; ``"rules/controller"`` -> ``<rules>/controller``."""
+    group = group.strip("/")
     if group == "rules" or group.startswith("rules/"):
         sub = group[len("rules/") :] if group != "rules" else ""
-        return [d / sub for d in rules_dirs()]
+        return [d / sub if sub else d for d in rules_dirs()]
     return [d / group for d in config_dirs()]
+
+
+def _names_in(folder: Path) -> list[str]:
+    """The YAML files under ``folder`` as names (sub-path without suffix), sorted."""
+    if not folder.is_dir():
+        return []
+    return sorted(
+        p.relative_to(folder).with_suffix("").as_posix()
+        for p in folder.rglob("*")
+        if p.suffix in SUFFIXES and p.is_file()
+    )
 
 
 def list_names(group: str) -> list[str]:
     """Names of the YAML files of a group over every searched folder, sorted, unique."""
-    names = {
-        p.relative_to(d).with_suffix("").as_posix()
-        for d in _group_dirs(group)
-        if d.is_dir()
-        for p in d.rglob("*.yaml")
-    }
-    return sorted(names)
+    return sorted({n for d in _group_dirs(group) for n in _names_in(d)})
+
+
+def _shown(path: Path) -> str:
+    """A path for messages: relative to the working directory when inside it."""
+    try:
+        return path.relative_to(Path.cwd().resolve()).as_posix() or "."
+    except ValueError:
+        return str(path)
+
+
+def _looked_in(group: str) -> str:
+    """``'<folder> (a, b), <folder> (nothing)'`` over the searched folders of a group, plus the
+    user roots that hold no folder of that kind (a mistyped :data:`ENV_VAR` shows here)."""
+    parts = []
+    for d in _group_dirs(group):
+        names = _names_in(d)
+        held = ", ".join(names) if names else ("nothing" if d.is_dir() else "no such folder")
+        parts.append(f"{_shown(d)} ({held})")
+    kind = "rules" if group.strip("/").split("/")[0] == "rules" else "conf"
+    missing = [r for r in user_roots() if not (r / kind).is_dir()]
+    if os.environ.get(ENV_VAR, "").strip() and missing:
+        roots = ", ".join(str(r) for r in missing)
+        parts.append(f"{ENV_VAR} lists {roots} without a {kind}/ folder")
+    return "; ".join(parts)
+
+
+def _as_name(text: str, group: str) -> str:
+    """A path-like text reduced to a name of ``group``, for "did you mean" hints:
+    ``rules/reward/paper.yaml`` -> ``reward/paper`` (group ``rules``)."""
+    stem = text[: -len(Path(text).suffix)] if Path(text).suffix in SUFFIXES else text
+    parts = [p for p in Path(stem).as_posix().split("/") if p not in ("", ".")]
+    if parts[:1] == ["conf"]:
+        parts = parts[1:]
+    for component in group.strip("/").split("/"):
+        if len(parts) < 2 or parts[0] != component:
+            break
+        parts = parts[1:]
+    return "/".join(parts)
 
 
 def find_file(group: str, name: str | Path, what: str | None = None) -> Path:
-    """The YAML file for ``name`` in ``group``: a path (relative to the working directory) or a
-    name such as ``dual_peg`` (``group="task"``) or ``paper`` (``group="rules/reward"``).
+    """The YAML file for ``name`` in ``group``.
 
-    Raises :class:`ConfigNotFoundError` listing the folders searched and the names they hold.
+    ``name`` is either a path (ending in ``.yaml``/``.yml``, relative to the working directory or
+    absolute) or a name looked up in the group's folders, the user's first: ``"dual_peg"``
+    (``group="task"``), ``"reward/paper"`` (``group="rules"``), ``"paper"``
+    (``group="rules/reward"``). ``what`` names the thing in messages (default: the group).
+
+    Raises :class:`ConfigNotFoundError` naming the folders searched and the names they hold.
     """
     what = what or group
     text = str(name)
     path = Path(text).expanduser()
-    if path.suffix in (".yaml", ".yml") or path.is_file():
+    if path.suffix in SUFFIXES:
         if path.is_file():
             return path
-        raise ConfigNotFoundError(str(path), "", f"no such {what} file")
+        known = list_names(group)
+        hint = did_you_mean(_as_name(text, group), known)
+        raise ConfigNotFoundError(
+            f"{what} file '{text}'",
+            "",
+            f"no such file (relative to {Path.cwd()}); a table in the searched folders is given by"
+            f" its name without '.yaml': {', '.join(known) or 'none'}{hint}",
+        )
     for folder in _group_dirs(group):
-        candidate = folder / f"{text}.yaml"
-        if candidate.is_file():
-            return candidate
+        for suffix in SUFFIXES:
+            candidate = folder / f"{text}{suffix}"
+            if candidate.is_file():
+                return candidate
+    if path.is_file():  # a path without a YAML suffix
+        return path
     known = list_names(group)
-    where = ", ".join(str(d) for d in _group_dirs(group))
     raise ConfigNotFoundError(
         f"{what} '{text}'",
         "",
-        f"not found in {where}; known: {', '.join(known) or 'none'}{did_you_mean(text, known)}",
+        f"not found; looked in {_looked_in(group)}{did_you_mean(_as_name(text, group), known)}",
     )
