@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import typing
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -125,7 +126,7 @@ def _models_in(annotation: Any) -> list[type[BaseModel]]:
     return out
 
 
-def _model_at(model: type[BaseModel], loc: Sequence[int | str]) -> type[BaseModel] | None:
+def model_at(model: type[BaseModel], loc: Sequence[int | str]) -> type[BaseModel] | None:
     """The model that holds the last key of ``loc`` (for the allowed keys of an unknown one)."""
     current: type[BaseModel] | None = model
     for part in loc:
@@ -169,7 +170,7 @@ def _message(model: type[BaseModel], err: Mapping[str, Any]) -> tuple[list[int |
     if kind == "missing":
         return loc, "missing key"
     if kind == "extra_forbidden":
-        parent = _model_at(model, loc[:-1])
+        parent = model_at(model, loc[:-1])
         names = list(parent.model_fields) if parent is not None else []
         return loc, (
             f"unknown key; allowed: {allowed_list(names)}{did_you_mean(loc[-1], names)}"
@@ -183,7 +184,8 @@ def _message(model: type[BaseModel], err: Mapping[str, Any]) -> tuple[list[int |
     if kind == "literal_error":
         options = [o.strip().strip("'") for o in ctx.get("expected", "").replace(" or ", ", ").split(",")]
         return loc, (
-            f"found {describe(value)}; allowed: {' | '.join(options)}{did_you_mean(value, options)}"
+            f"found {describe(value)}; allowed: {' | '.join(options)}"
+            + (did_you_mean(value, options) if isinstance(value, str) else "")
         )
     if kind in _BOUND_WORDS:
         bound = next(iter(ctx.values()))
@@ -211,7 +213,11 @@ def validate(model: type[M], raw: Any, source: str, prefix: str = "") -> M:
     except ValidationError as exc:
         errors = exc.errors()
         # a value error names the real problem; a union reports every branch, so prefer it
-        first = next((e for e in errors if e["type"] == "value_error"), errors[0])
+        # (then a misspelt key before the "missing key" its typo also causes)
+        first = next(
+            (e for kind in ("value_error", "extra_forbidden") for e in errors if e["type"] == kind),
+            errors[0],
+        )
         loc, message = _message(model, first)
         raise ConfigError(source, _join(prefix, loc), message) from None
 
@@ -243,6 +249,12 @@ def read_yaml(path: str | Path, label: str | None = None) -> Any:
         return loader.construct_mapping(node)
 
     _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+    # YAML 1.1 reads 1e-3 (no dot) as text; OmegaConf (the Hydra path) reads it as a float: match it
+    _Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+        list("-+0123456789"),
+    )
     try:
         text = path.read_text()
     except OSError as exc:

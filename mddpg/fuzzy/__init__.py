@@ -2,13 +2,18 @@
 
 Public API::
 
-    system = load_rule_system("rules/reward/paper.yaml")   # or a mapping / DictConfig
+    system = load_rule_system("rules/reward/paper.yaml")   # a path, a name, a mapping/DictConfig
     system.inputs                                          # ('depth', 'dz', 'force', 'moment')
     system.evaluate({"depth": d, "dz": dz, "force": f, "moment": m})   # final output, ndarray
     system.evaluate_all({...})                             # every set's output
+
+``load_rule_system("reward/paper")`` finds a table by name (the user's ``rules/`` first, then the
+shipped ones). Terms are triangles, trapezoids, shoulders (the fast path) or curves
+(:mod:`mddpg.fuzzy.curves`: Gaussian, bell, sigmoid, S, Z, pi; arrays through scikit-fuzzy). A
+wrong table raises :class:`RuleTableError`, a :class:`mddpg.schema.ConfigError`.
 """
 
-from mddpg.fuzzy.errors import RuleTableError
+from mddpg.fuzzy.errors import RuleTableError, RuleTableNotFoundError, RuleTableWarning
 from mddpg.fuzzy.loader import load_rule_system
 from mddpg.fuzzy.membership import (
     Trapezoid,
@@ -24,6 +29,8 @@ __all__ = [
     "RuleSet",
     "RuleSystem",
     "RuleTableError",
+    "RuleTableNotFoundError",
+    "RuleTableWarning",
     "Trapezoid",
     "Variable",
     "even_terms",

@@ -1,35 +1,36 @@
-"""The one error a wrong rule table raises, and the "did you mean" helper."""
+"""The errors a wrong rule table raises (a :class:`mddpg.schema.ConfigError`), and its warning.
+
+``did_you_mean`` and ``allowed_list`` are the project's ones (:mod:`mddpg.schema`), importable
+from here as well.
+"""
 
 from __future__ import annotations
 
-import difflib
-from collections.abc import Iterable
+from mddpg.resources import ConfigNotFoundError
+from mddpg.schema import ConfigError, allowed_list, did_you_mean
+
+__all__ = [
+    "RuleTableError",
+    "RuleTableNotFoundError",
+    "RuleTableWarning",
+    "allowed_list",
+    "did_you_mean",
+]
 
 
-class RuleTableError(ValueError):
-    """A rule table (YAML file or mapping) is wrong.
+class RuleTableError(ConfigError):
+    """A rule table (YAML file or mapping) is wrong: ``<source>: <key>: <message>``.
 
-    The message names the source (file), the key path inside it, what was found and what is
-    allowed, for example::
+    The message names what was found and what is allowed, for example::
 
         rules/reward/paper.yaml: sets.force_moment.grid.rows: unknown input 'momnet'; allowed:
         depth, dz, force, moment (did you mean 'moment'?)
     """
 
-    def __init__(self, source: str, key: str, message: str) -> None:
-        self.source = source
-        self.key = key
-        self.detail = message
-        where = f"{source}: {key}" if key else source
-        super().__init__(f"{where}: {message}")
+
+class RuleTableNotFoundError(RuleTableError, ConfigNotFoundError):
+    """A table path or name that matches no file (the message lists where it looked)."""
 
 
-def did_you_mean(name: object, allowed: Iterable[str]) -> str:
-    """Return ``" (did you mean 'x'?)"`` for the closest allowed name, or ``""``."""
-    matches = difflib.get_close_matches(str(name), list(allowed), n=1, cutoff=0.5)
-    return f" (did you mean '{matches[0]}'?)" if matches else ""
-
-
-def allowed_list(allowed: Iterable[str]) -> str:
-    """Comma-separated list of allowed names, for messages."""
-    return ", ".join(str(a) for a in allowed)
+class RuleTableWarning(UserWarning):
+    """A table that loads but probably does not mean what it says (same one-line layout)."""

@@ -1,4 +1,5 @@
-"""Read a rule table (YAML file or mapping), check every part of it, and build a RuleSystem.
+"""Read a rule table (YAML file, shipped table name or mapping), check every part of it, and
+build a RuleSystem.
 
 The table's shape (see ``rules/reward/paper.yaml`` for a full example)::
 
@@ -11,15 +12,23 @@ The table's shape (see ``rules/reward/paper.yaml`` for a full example)::
         universe: [0, 40]
         terms:                                  # in order; each one of:
           VB: {left_shoulder: [0, 10]}          #   1 up to 0, 0 from 10
-          B: [0, 10, 20]                        #   triangle [a, b, c]
-          N: [10, 20, 20, 30]                   #   trapezoid [a, b, c, d]
+          B: [0, 10, 20]                        #   triangle [a, b, c]  (or {triangle: [...]})
+          N: [10, 20, 20, 30]                   #   trapezoid [a, b, c, d]  (or {trapezoid: [...]})
           VG: {right_shoulder: [30, 40]}        #   0 up to 30, 1 from 40
+          # curves (evaluated on arrays by scikit-fuzzy, see mddpg/fuzzy/curves.py):
+          #   {gauss: [mean, sigma]}                  sigma > 0
+          #   {gauss2: [mean1, sigma1, mean2, sigma2]}  Gaussian sides, 1 on [mean1, mean2]
+          #   {gbell: [width, slope, centre]}         1 / (1 + |(x - centre) / width|^(2 slope))
+          #   {sigmoid: [centre, slope]}              slope > 0 rising, < 0 falling
+          #   {smf: [foot, ceiling]}                  S-curve from 0 to 1
+          #   {zmf: [ceiling, foot]}                  Z-curve from 1 to 0
+          #   {pimf: [a, b, c, d]}                    S on [a, b], 1 on [b, c], Z on [c, d]
         # or: terms: {even: [VB, B, N, G, VG], shoulders: true}
       translation_depth: {...}                  # ... or a set's output feeding a later set
     sets:
       translation_depth:
         and: product                            # product (Eq. 10) | min
-        scale: 1.0                              # or divide_by: -4
+        scale: 1.0                              # or divide_by: -4 (nonzero, finite)
         no_rule_fires: error                    # error (default) | a number
         partial: false                          # true: missing cells/rules allowed
         grid:                                   # a two-input set, read like Fig. 4
@@ -33,21 +42,30 @@ The table's shape (see ``rules/reward/paper.yaml`` for a full example)::
         rules:
           - {if: {a: VB, b: N, c: G}, then: -0.5}
 
-Every mistake raises :class:`RuleTableError` naming the source, the key path, what was found and
-what is allowed.
+Besides types and names, the loader refuses what would make the engine meaningless: NaN or inf
+anywhere, a zero-width universe, a term that is 0 on its whole universe, terms leaving part of a
+universe uncovered, ``scale: 0`` (a constant output), scaled consequents that underflow to 0 or
+whose weighted sum overflows, a set's outputs outside the universe of the variable they feed. It
+warns (:class:`RuleTableWarning`) about a term whose peak lies outside its universe and a set
+whose consequents are all equal.
+
+Every mistake raises :class:`RuleTableError` (a :class:`mddpg.schema.ConfigError`) in one line
+``<source>: <key>: found ...; allowed: ...``.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mddpg.fuzzy.errors import RuleTableError, allowed_list, did_you_mean
+from mddpg.fuzzy.errors import RuleTableError, RuleTableNotFoundError, RuleTableWarning
 from mddpg.fuzzy.membership import (
     Trapezoid,
     even_terms,
@@ -56,6 +74,18 @@ from mddpg.fuzzy.membership import (
     triangle,
 )
 from mddpg.fuzzy.system import AND_OPERATORS, OUT_OF_RANGE, RuleSet, RuleSystem, Variable
+from mddpg.resources import ConfigNotFoundError, find_file
+from mddpg.schema import (
+    ConfigError,
+    allowed_list,
+    describe,
+    did_you_mean,
+    is_finite_number,
+    read_yaml,
+)
+
+if TYPE_CHECKING:
+    from mddpg.fuzzy.membership import Term
 
 TOP_KEYS = ("description", "source", "options", "output", "variables", "sets")
 OPTION_KEYS = ("out_of_range",)
@@ -73,72 +103,62 @@ SET_KEYS = (
 )
 GRID_KEYS = ("rows", "cols", "row_terms", "col_terms", "values")
 RULE_KEYS = ("if", "then")
-SHAPE_KEYS = ("left_shoulder", "right_shoulder", "triangle", "trapezoid")
+LINE_SIZES = {"left_shoulder": 2, "right_shoulder": 2, "triangle": 3, "trapezoid": 4}
+# the keys of mddpg.fuzzy.curves.CURVES, imported only when a table uses one (import time)
+CURVE_KEYS = ("gauss", "gauss2", "gbell", "sigmoid", "smf", "zmf", "pimf")
+SHAPE_KEYS = (*LINE_SIZES, *CURVE_KEYS)
 EVEN_KEYS = ("even", "shoulders")
+FLOAT_MAX = sys.float_info.max
+FLOAT_MIN = sys.float_info.min  # the smallest normal float; below it precision is lost
 
 
 def load_rule_system(source: str | Path | Mapping[str, Any], name: str | None = None) -> RuleSystem:
-    """Build a :class:`RuleSystem` from a YAML file path or a mapping (dict or DictConfig).
+    """Build a :class:`RuleSystem` from a table: a YAML file path (relative to the working
+    directory), a table's name (``"reward/paper"``: ``rules/reward/paper.yaml`` in the user's
+    ``rules/`` folders, then the shipped ones; see :mod:`mddpg.resources`) or a mapping (dict or
+    DictConfig).
 
     ``name`` labels the source in error messages (default: the path, or ``<mapping>``).
+    Raises :class:`RuleTableError` (:class:`RuleTableNotFoundError` for a missing file).
     """
     if isinstance(source, (str, Path)):
-        path = Path(source)
+        try:
+            path = find_file("rules", source, "rule table")
+        except ConfigNotFoundError as exc:
+            raise RuleTableNotFoundError(exc.source, exc.key, exc.detail) from None
         label = name or str(path)
-        table = _read_yaml(path, label)
+        try:
+            table = read_yaml(path, label)
+        except ConfigError as exc:  # syntax error or duplicate key, naming the line
+            raise RuleTableError(exc.source, exc.key, exc.detail) from None
     else:
         label = name or "<mapping>"
-        table = _to_plain(source)
-    return TableReader(label).read(table)
+        table = _to_plain(source, label)
+    reader = TableReader(label)
+    system = reader.read(table)
+    for message in reader.warnings:
+        warnings.warn(message, RuleTableWarning, stacklevel=2)
+    return system
 
 
-def _read_yaml(path: Path, label: str) -> dict[str, Any]:
-    if not path.is_file():
-        raise RuleTableError(label, "", "file not found")
-    import yaml
+def _to_plain(source: Mapping[str, Any], label: str) -> Any:
+    from omegaconf import DictConfig, OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
 
-    try:
-        from omegaconf import OmegaConf
-
-        data = OmegaConf.to_container(OmegaConf.load(path), resolve=True)
-    except yaml.YAMLError as exc:  # OmegaConf uses PyYAML underneath
-        raise RuleTableError(label, "", f"YAML does not parse: {exc}") from None
-    except Exception as exc:  # omegaconf errors (interpolation, ...)
-        raise RuleTableError(label, "", f"cannot be read: {exc}") from None
-    if not isinstance(data, dict):
-        raise RuleTableError(label, "", f"expected a mapping at the top, found {_kind(data)}")
-    return data
+    if isinstance(source, DictConfig):
+        try:
+            return OmegaConf.to_container(source, resolve=True)
+        except OmegaConfBaseException as exc:  # an interpolation that does not resolve
+            raise RuleTableError(label, "", f"cannot be resolved: {exc}") from None
+    return source
 
 
-def _to_plain(source: Mapping[str, Any]) -> dict[str, Any]:
-    try:
-        from omegaconf import DictConfig, OmegaConf
-
-        if isinstance(source, DictConfig):
-            return OmegaConf.to_container(source, resolve=True)  # type: ignore[return-value]
-    except ImportError:  # pragma: no cover - omegaconf is a dependency
-        pass
-    return dict(source)
-
-
-def _kind(value: object) -> str:
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return f"a boolean ({value})"
-    if isinstance(value, str):
-        return f"the text '{value}'"
-    if isinstance(value, (int, float)):
-        return f"the number {value}"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, Sequence):
-        return f"a list of {len(value)}"
-    return type(value).__name__
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+def _num(value: float) -> str:
+    """A number for messages, exactly as given (``4``, ``0.25``, ``1e-320``)."""
+    value = float(value)
+    if value.is_integer() and abs(value) < 1e16:
+        return str(int(value))
+    return repr(value)
 
 
 class TableReader:
@@ -146,16 +166,25 @@ class TableReader:
 
     def __init__(self, source: str) -> None:
         self.source = source
+        self.warnings: list[str] = []  # emitted by load_rule_system, pointing at its caller
 
     def error(self, key: str, message: str) -> RuleTableError:
         return RuleTableError(self.source, key, message)
 
+    def warn(self, key: str, message: str) -> None:
+        where = f"{self.source}: {key}" if key else self.source
+        self.warnings.append(f"{where}: {message}")
+
     # ------------------------------------------------------------------ generic checks
     def keys(
-        self, mapping: object, key: str, allowed: Sequence[str], required: Sequence[str] = ()
+        self,
+        mapping: object,
+        key: str,
+        allowed: Sequence[str],
+        required: Sequence[str] = (),
     ) -> dict[str, Any]:
         if not isinstance(mapping, Mapping):
-            raise self.error(key, f"expected a mapping, found {_kind(mapping)}")
+            raise self.error(key, f"found {describe(mapping)}; allowed: a mapping")
         for k in mapping:
             if k not in allowed:
                 raise self.error(
@@ -164,13 +193,18 @@ class TableReader:
                 )
         for k in required:
             if k not in mapping:
-                raise self.error(key, f"missing key '{k}'")
+                raise self.error(f"{key}.{k}" if key else k, "missing key")
         return dict(mapping)
 
     def number(self, value: object, key: str) -> float:
-        if not _is_number(value):
-            raise self.error(key, f"expected a number, found {_kind(value)}")
+        if not is_finite_number(value):
+            raise self.error(key, f"found {describe(value)}; allowed: a finite number")
         return float(value)  # type: ignore[arg-type]
+
+    def boolean(self, value: object, key: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.error(key, f"found {describe(value)}; allowed: true or false")
+        return value
 
     def name_in(self, value: object, key: str, allowed: Sequence[str], what: str) -> str:
         if not isinstance(value, str) or value not in allowed:
@@ -181,20 +215,30 @@ class TableReader:
             )
         return value
 
+    @staticmethod
+    def is_list(value: object) -> bool:
+        return isinstance(value, Sequence) and not isinstance(value, str)
+
     # ------------------------------------------------------------------ the table
-    def read(self, table: Mapping[str, Any]) -> RuleSystem:
+    def read(self, table: object) -> RuleSystem:
         table = self.keys(table, "", TOP_KEYS, required=("variables", "sets"))
         options = self.keys(table.get("options") or {}, "options", OPTION_KEYS)
         out_of_range = self.name_in(
             options.get("out_of_range", "clamp"), "options.out_of_range", OUT_OF_RANGE, "option"
         )
-        raw_vars = self.keys(table["variables"], "variables", list(table["variables"] or {}))
-        if not raw_vars:
-            raise self.error("variables", "no variables defined")
+        raw_vars = table["variables"]
+        if not isinstance(raw_vars, Mapping) or not raw_vars:
+            raise self.error(
+                "variables",
+                f"found {describe(raw_vars)}; allowed: a mapping of variable name -> "
+                "{unit, universe, terms}",
+            )
         variables = {str(n): self.variable(str(n), v) for n, v in raw_vars.items()}
         raw_sets = table["sets"]
         if not isinstance(raw_sets, Mapping) or not raw_sets:
-            raise self.error("sets", f"expected a mapping of rule sets, found {_kind(raw_sets)}")
+            raise self.error(
+                "sets", f"found {describe(raw_sets)}; allowed: a mapping of set name -> rule set"
+            )
         sets = {str(n): self.rule_set(str(n), s, variables) for n, s in raw_sets.items()}
         order = self.dependency_order(sets)
         self.check_all_used(variables, sets)
@@ -215,106 +259,168 @@ class TableReader:
         key = f"variables.{name}"
         spec = self.keys(spec, key, VARIABLE_KEYS, required=("universe", "terms"))
         universe = spec["universe"]
-        if not isinstance(universe, Sequence) or isinstance(universe, str) or len(universe) != 2:
-            raise self.error(f"{key}.universe", f"expected [low, high], found {_kind(universe)}")
+        if not self.is_list(universe) or len(universe) != 2:
+            raise self.error(f"{key}.universe", f"found {describe(universe)}; allowed: [low, high]")
         lo = self.number(universe[0], f"{key}.universe[0]")
         hi = self.number(universe[1], f"{key}.universe[1]")
         if not lo < hi:
-            raise self.error(f"{key}.universe", f"low must be below high, found [{lo:g}, {hi:g}]")
+            raise self.error(
+                f"{key}.universe",
+                f"found [{_num(lo)}, {_num(hi)}]; allowed: [low, high] with low < high",
+            )
+        if not math.isfinite(hi - lo):
+            raise self.error(
+                f"{key}.universe",
+                f"found [{_num(lo)}, {_num(hi)}], whose width overflows; allowed: a width "
+                f"high - low below {FLOAT_MAX:.3g}",
+            )
         terms = self.terms(key, spec["terms"], lo, hi)
+        self.check_inside(f"{key}.terms", terms, lo, hi)
         self.check_coverage(key, terms, lo, hi)
         return Variable(name=name, unit=str(spec.get("unit", "-")), universe=(lo, hi), terms=terms)
 
-    def terms(self, key: str, spec: object, lo: float, hi: float) -> dict[str, Trapezoid]:
+    def terms(self, key: str, spec: object, lo: float, hi: float) -> dict[str, Term]:
         key = f"{key}.terms"
         even = spec.get("even") if isinstance(spec, Mapping) else None
-        if (
-            isinstance(even, Sequence)
-            and not isinstance(even, str)
-            and not any(_is_number(n) or isinstance(n, Mapping) for n in even)
+        if self.is_list(even) and not any(
+            is_finite_number(n) or isinstance(n, Mapping) for n in even
         ):  # the shorthand; a term named 'even' has breakpoints or a shape mapping as its value
             spec = self.keys(spec, key, EVEN_KEYS)
             names = spec["even"]
-            if not isinstance(names, Sequence) or isinstance(names, str) or len(names) < 2:
+            if len(names) < 2:
                 raise self.error(
-                    f"{key}.even", f"expected a list of 2 or more term names, found {_kind(names)}"
+                    f"{key}.even",
+                    f"found {describe(names)}; allowed: a list of 2 or more term names",
                 )
             names = [self.term_name(n, f"{key}.even") for n in names]
             self.unique(names, f"{key}.even", "term")
-            shoulders = spec.get("shoulders", True)
-            if not isinstance(shoulders, bool):
-                raise self.error(
-                    f"{key}.shoulders", f"expected true or false, found {_kind(shoulders)}"
-                )
+            shoulders = self.boolean(spec.get("shoulders", True), f"{key}.shoulders")
             return even_terms(names, lo, hi, shoulders)
         if not isinstance(spec, Mapping) or not spec:
-            raise self.error(key, f"expected a mapping of term name -> shape, found {_kind(spec)}")
+            raise self.error(
+                key,
+                f"found {describe(spec)}; allowed: a mapping of term name -> shape, or "
+                "{even: [names], shoulders: true}",
+            )
         return {self.term_name(n, key): self.shape(f"{key}.{n}", s) for n, s in spec.items()}
 
     def term_name(self, name: object, key: str) -> str:
         if not isinstance(name, str) or not name:
             raise self.error(
                 key,
-                f"a term name must be text, found {_kind(name)} (quote names "
+                f"found {describe(name)} as a term name; allowed: a text (quote names "
                 "such as 'no', 'on' or 'yes' in YAML)",
             )
         return name
 
-    def shape(self, key: str, spec: object) -> Trapezoid:
+    def shape(self, key: str, spec: object) -> Term:
         if isinstance(spec, Mapping):
             spec = self.keys(spec, key, SHAPE_KEYS)
             if len(spec) != 1:
-                raise self.error(key, f"give exactly one of {allowed_list(SHAPE_KEYS)}")
-            kind, points = next(iter(spec.items()))
-            sizes = {"left_shoulder": 2, "right_shoulder": 2, "triangle": 3, "trapezoid": 4}
-            pts = self.points(f"{key}.{kind}", points, sizes[kind])
+                raise self.error(
+                    key,
+                    f"found {len(spec)} shape keys ({allowed_list(spec)}); allowed: exactly one "
+                    f"of {allowed_list(SHAPE_KEYS)}",
+                )
+            kind, params = next(iter(spec.items()))
+            if kind in CURVE_KEYS:
+                return self.curve(f"{key}.{kind}", kind, params)
+            pts = self.points(f"{key}.{kind}", params, LINE_SIZES[kind])
             if kind == "left_shoulder":
                 return left_shoulder(*pts)
             if kind == "right_shoulder":
                 return right_shoulder(*pts)
             return triangle(*pts) if kind == "triangle" else Trapezoid(*pts)
-        if isinstance(spec, Sequence) and not isinstance(spec, str) and len(spec) in (3, 4):
+        if self.is_list(spec) and len(spec) in (3, 4):
             pts = self.points(key, spec, len(spec))
             return triangle(*pts) if len(pts) == 3 else Trapezoid(*pts)
         raise self.error(
             key,
-            f"expected a triangle [a, b, c], a trapezoid [a, b, c, d] or "
-            f"{{left_shoulder: [peak, zero]}} / {{right_shoulder: [zero, peak]}}, "
-            f"found {_kind(spec)}",
+            f"found {describe(spec)}; allowed: a triangle [a, b, c], a trapezoid [a, b, c, d], "
+            "{left_shoulder: [peak, zero]}, {right_shoulder: [zero, peak]} or a curve "
+            f"({allowed_list(CURVE_KEYS)})",
         )
+
+    def params(self, key: str, values: object, names: Sequence[str]) -> list[float]:
+        if not self.is_list(values) or len(values) != len(names):
+            raise self.error(
+                key, f"found {describe(values)}; allowed: [{', '.join(names)}] (finite numbers)"
+            )
+        return [self.number(p, f"{key}[{i}]") for i, p in enumerate(values)]
 
     def points(self, key: str, points: object, size: int) -> list[float]:
-        if not isinstance(points, Sequence) or isinstance(points, str) or len(points) != size:
-            raise self.error(key, f"expected {size} breakpoints, found {_kind(points)}")
-        pts = [self.number(p, f"{key}[{i}]") for i, p in enumerate(points)]
+        names = "abcd"[:size]
+        pts = self.params(key, points, list(names))
         if any(a > b for a, b in itertools.pairwise(pts)):
+            order = " <= ".join(names)
             raise self.error(
-                key, f"breakpoints out of order: {pts}; they must not decrease (a <= b <= c)"
+                key,
+                f"breakpoints out of order: found [{', '.join(map(_num, pts))}]; allowed: "
+                f"breakpoints that do not decrease ({order})",
             )
-        if size == 2 and pts[0] == pts[1]:
-            pass  # a vertical shoulder edge is allowed
         return pts
 
-    def check_coverage(self, key: str, terms: dict[str, Trapezoid], lo: float, hi: float) -> None:
+    def curve(self, key: str, kind: str, values: object) -> Term:
+        from mddpg.fuzzy.curves import CURVES
+
+        cls = CURVES[kind]
+        params = self.params(key, values, cls.param_names())
+        problem = cls.problem(params)
+        if problem is not None:
+            raise self.error(key, problem)
+        return cls(*params)
+
+    def check_inside(self, key: str, terms: dict[str, Term], lo: float, hi: float) -> None:
+        """Each term must be above 0 somewhere in the universe (an error), and should reach its
+        peak there (a warning).
+
+        Every shape rises to its peak interval and falls after it, so its highest value in
+        ``[lo, hi]`` is at the point of the peak interval nearest to the universe, clipped into it.
+        """
+        for name, term in terms.items():
+            p_lo, p_hi = term.peak
+            x = min(max(min(max(lo, p_lo), p_hi), lo), hi)
+            top = term.scalar(x)
+            if top <= 0.0:
+                raise self.error(
+                    f"{key}.{name}",
+                    f"found {term.describe()}, which is 0 on the whole universe "
+                    f"[{_num(lo)}, {_num(hi)}] (no rule with it can fire); allowed: a term above "
+                    "0 somewhere in the universe",
+                )
+            peak_inside = p_lo <= hi and p_hi >= lo
+            if not peak_inside and (math.isfinite(p_lo) or math.isfinite(p_hi)):
+                where = _num(p_lo) if p_lo == p_hi else f"[{_num(p_lo)}, {_num(p_hi)}]"
+                self.warn(
+                    f"{key}.{name}",
+                    f"{term.describe()} peaks at {where}, outside the universe "
+                    f"[{_num(lo)}, {_num(hi)}]: inside it the membership reaches only "
+                    f"{top:.3g} (at {_num(x)}); move the peak inside if that is not meant",
+                )
+
+    def check_coverage(self, key: str, terms: dict[str, Term], lo: float, hi: float) -> None:
         """Every point of [lo, hi] must have a positive membership in some term.
 
-        The memberships are piecewise linear between breakpoints, so testing each breakpoint and
-        each segment's midpoint is exact.
+        Piecewise-linear memberships are linear between breakpoints, and each curve is positive
+        exactly on its support, so testing every breakpoint and support end and each segment's
+        midpoint is exact.
         """
-        cuts = sorted(
-            {lo, hi, *(p for t in terms.values() for p in t.breakpoints() if lo < p < hi)}
-        )
+        corners = {p for t in terms.values() for p in (*t.breakpoints(), *t.support)}
+        cuts = sorted({lo, hi, *(p for p in corners if lo < p < hi)})
         probes = cuts + [(a + b) / 2 for a, b in itertools.pairwise(cuts)]
-        for x in sorted(probes):
-            if max(t.scalar(x) for t in terms.values()) <= 0.0:
-                left = max((c for c in cuts if c < x), default=lo)
-                right = min((c for c in cuts if c > x), default=hi)
-                gap = f"x = {x:g}" if x in cuts else f"({left:g}, {right:g})"
-                raise self.error(
-                    f"{key}.terms",
-                    f"the terms leave {gap} of the universe [{lo:g}, {hi:g}] uncovered (no term "
-                    "has a membership above 0 there); widen a term or add one",
-                )
+        bare = [x for x in sorted(probes) if max(t.scalar(x) for t in terms.values()) <= 0.0]
+        if bare:
+            between = [x for x in bare if x not in cuts]  # an open interval, else a single point
+            x = between[0] if between else bare[0]
+            left = max((c for c in cuts if c < x), default=lo)
+            right = min((c for c in cuts if c > x), default=hi)
+            gap = f"x = {_num(x)}" if x in cuts else f"({_num(left)}, {_num(right)})"
+            raise self.error(
+                f"{key}.terms",
+                f"the terms leave {gap} of the universe [{_num(lo)}, {_num(hi)}] uncovered "
+                "(no term has a membership above 0 there); allowed: terms covering the "
+                "whole universe (widen a term or add one)",
+            )
 
     # ------------------------------------------------------------------ rule sets
     def rule_set(self, name: str, spec: object, variables: dict[str, Variable]) -> RuleSet:
@@ -323,28 +429,17 @@ class TableReader:
         and_op = self.name_in(
             spec.get("and", "product"), f"{key}.and", AND_OPERATORS, "AND operator"
         )
-        if "scale" in spec and "divide_by" in spec:
-            raise self.error(key, "give 'scale' or 'divide_by', not both")
-        scale = 1.0
-        if "scale" in spec:
-            scale = self.number(spec["scale"], f"{key}.scale")
-        if "divide_by" in spec:
-            divisor = self.number(spec["divide_by"], f"{key}.divide_by")
-            if divisor == 0:
-                raise self.error(f"{key}.divide_by", "must not be 0")
-            scale = 1.0 / divisor
+        scale, scale_key = self.scale(key, spec)
         no_fire_raw = spec.get("no_rule_fires", "error")
-        no_fire = None if no_fire_raw == "error" else None
+        no_fire = None
         if no_fire_raw != "error":
-            if not _is_number(no_fire_raw):
+            if not is_finite_number(no_fire_raw):
                 raise self.error(
                     f"{key}.no_rule_fires",
-                    f"expected 'error' or a number, found {_kind(no_fire_raw)}",
+                    f"found {describe(no_fire_raw)}; allowed: error | a finite number",
                 )
             no_fire = float(no_fire_raw)
-        partial = spec.get("partial", False)
-        if not isinstance(partial, bool):
-            raise self.error(f"{key}.partial", f"expected true or false, found {_kind(partial)}")
+        partial = self.boolean(spec.get("partial", False), f"{key}.partial")
         if ("grid" in spec) == ("rules" in spec):
             raise self.error(
                 key,
@@ -354,10 +449,13 @@ class TableReader:
         if "grid" in spec:
             if "inputs" in spec:
                 raise self.error(f"{key}.inputs", "a grid names its inputs in 'rows' and 'cols'")
-            inputs, ante, cons, grid = self.grid(key, spec["grid"], variables, partial, name)
+            inputs, ante, cons, cons_keys, grid = self.grid(
+                key, spec["grid"], variables, partial, name
+            )
         else:
-            inputs, ante, cons = self.rules(key, spec, variables, partial, name)
+            inputs, ante, cons, cons_keys = self.rules(key, spec, variables, partial, name)
             grid = None
+        self.check_consequents(name, cons, cons_keys, scale, scale_key, no_fire)
         return RuleSet(
             name=name,
             inputs=inputs,
@@ -368,6 +466,86 @@ class TableReader:
             no_rule_fires=no_fire,
             grid=grid,
         )
+
+    def scale(self, key: str, spec: Mapping[str, Any]) -> tuple[float, str]:
+        """The set's output factor and the key that gave it (``scale`` or ``divide_by``)."""
+        if "scale" in spec and "divide_by" in spec:
+            raise self.error(key, "give 'scale' or 'divide_by', not both")
+        constant = "every output of the set would be 0 whatever the inputs (a constant reward)"
+        if "divide_by" in spec:
+            dkey = f"{key}.divide_by"
+            divisor = self.number(spec["divide_by"], dkey)
+            if divisor == 0:
+                raise self.error(dkey, "found the number 0; allowed: a nonzero number")
+            scale = 1.0 / divisor
+            if not math.isfinite(scale):
+                raise self.error(
+                    dkey,
+                    f"found {_num(divisor)}, whose inverse overflows; allowed: |divide_by| "
+                    f"above {1 / FLOAT_MAX:.3g}",
+                )
+            return scale, dkey
+        if "scale" in spec:
+            skey = f"{key}.scale"
+            scale = self.number(spec["scale"], skey)
+            if scale == 0:
+                raise self.error(skey, f"found the number 0: {constant}; allowed: a nonzero number")
+            return scale, skey
+        return 1.0, f"{key}.scale"
+
+    def check_consequents(
+        self,
+        name: str,
+        cons: np.ndarray,
+        keys: list[str],
+        scale: float,
+        scale_key: str,
+        no_fire: float | None,
+    ) -> None:
+        """The weighted average and its scaling stay finite, and the scaled outputs do not
+        vanish.
+
+        With memberships in [0, 1], every partial sum of ``sum_i w_i C_i`` (both evaluation
+        paths) is at most ``S = sum_i |C_i|`` in magnitude, and the scaled result at most
+        ``S * |scale|``; so ``S * max(1, |scale|)`` below the largest float keeps every step
+        finite.
+        """
+        magnitudes = np.abs(cons)
+        biggest = int(np.argmax(magnitudes))
+        with np.errstate(over="ignore"):
+            total = float(magnitudes.sum())
+            bound = total * max(1.0, abs(scale))
+        if not math.isfinite(total):
+            raise self.error(
+                keys[biggest],
+                f"found {_num(cons[biggest])}: the {len(cons)} consequents' magnitudes sum to "
+                f"more than {FLOAT_MAX:.3g}, so the weighted sum overflows to inf; allowed: "
+                f"consequents whose magnitudes sum below {FLOAT_MAX:.3g}",
+            )
+        if not math.isfinite(bound):
+            raise self.error(
+                scale_key,
+                f"found a scale of {_num(scale)}: times the weighted sum of the consequents "
+                f"(up to {total:.3g}) it overflows to inf; allowed: |scale| below "
+                f"{FLOAT_MAX / total:.3g}",
+            )
+        scaled = np.abs(cons * scale)
+        if scaled.max() > 0.0 and scaled.max() < FLOAT_MIN:
+            raise self.error(
+                scale_key,
+                f"found a scale of {_num(scale)}: it takes every consequent below "
+                f"{FLOAT_MIN:.3g} (the smallest normal float), so the set's output is 0 to "
+                f"within rounding (a constant reward); allowed: |scale| x max |consequent| of "
+                f"{FLOAT_MIN:.3g} or more",
+            )
+        outputs = set((cons * scale).tolist()) | (set() if no_fire is None else {no_fire})
+        if len(outputs) == 1:
+            self.warn(
+                f"sets.{name}",
+                f"every consequent is {_num(cons[0])}: the set's output is "
+                f"{_num(cons[0] * scale)} whatever the inputs; vary the consequents if that is "
+                "not meant",
+            )
 
     def input_variable(
         self, value: object, key: str, variables: dict[str, Variable], set_name: str
@@ -380,8 +558,12 @@ class TableReader:
     def term_list(self, value: object, key: str, var: Variable) -> list[str]:
         if value is None:
             return list(var.term_names)
-        if not isinstance(value, Sequence) or isinstance(value, str):
-            raise self.error(key, f"expected a list of term names, found {_kind(value)}")
+        if not self.is_list(value):
+            raise self.error(
+                key,
+                f"found {describe(value)}; allowed: a list of terms of '{var.name}' "
+                f"({allowed_list(var.term_names)})",
+            )
         names = [
             self.name_in(t, f"{key}[{i}]", var.term_names, f"term of '{var.name}'")
             for i, t in enumerate(value)
@@ -393,12 +575,12 @@ class TableReader:
         seen: set[str] = set()
         for n in names:
             if n in seen:
-                raise self.error(key, f"{what} '{n}' is listed twice")
+                raise self.error(key, f"{what} '{n}' is listed twice; allowed: each once")
             seen.add(n)
 
     def grid(
         self, key: str, spec: object, variables: dict[str, Variable], partial: bool, set_name: str
-    ) -> tuple[tuple[str, str], np.ndarray, np.ndarray, np.ndarray | None]:
+    ) -> tuple[tuple[str, str], np.ndarray, np.ndarray, list[str], np.ndarray | None]:
         key = f"{key}.grid"
         spec = self.keys(spec, key, GRID_KEYS, required=("rows", "cols", "values"))
         row_var = self.input_variable(spec["rows"], f"{key}.rows", variables, set_name)
@@ -409,22 +591,21 @@ class TableReader:
         col_terms = self.term_list(spec.get("col_terms"), f"{key}.col_terms", col_var)
         values = spec["values"]
         vkey = f"{key}.values"
-        if not isinstance(values, Sequence) or isinstance(values, str):
-            raise self.error(vkey, f"expected a list of rows, found {_kind(values)}")
-        if len(values) != len(row_terms):
+        if not self.is_list(values) or len(values) != len(row_terms):
             raise self.error(
                 vkey,
-                f"grid has {len(values)} rows; expected {len(row_terms)}, "
-                f"one per term of '{row_var.name}' ({allowed_list(row_terms)})",
+                f"found {describe(values)}; allowed: a list of {len(row_terms)} rows, one per "
+                f"term of '{row_var.name}' ({allowed_list(row_terms)})",
             )
         ante: list[tuple[int, int]] = []
         cons: list[float] = []
+        keys: list[str] = []
         for i, row in enumerate(values):
-            if not isinstance(row, Sequence) or isinstance(row, str) or len(row) != len(col_terms):
+            if not self.is_list(row) or len(row) != len(col_terms):
                 raise self.error(
                     f"{vkey}[{i}]",
-                    f"row '{row_terms[i]}' has {_kind(row)}; expected {len(col_terms)} values, one "
-                    f"per term of '{col_var.name}' ({allowed_list(col_terms)})",
+                    f"found {describe(row)} in row '{row_terms[i]}'; allowed: {len(col_terms)} "
+                    f"values, one per term of '{col_var.name}' ({allowed_list(col_terms)})",
                 )
             for j, cell in enumerate(row):
                 ckey = (
@@ -440,11 +621,12 @@ class TableReader:
                         )
                     continue
                 cons.append(self.number(cell, ckey))
+                keys.append(ckey)
                 ante.append(
                     (row_var.term_names.index(row_terms[i]), col_var.term_names.index(col_terms[j]))
                 )
         if not cons:
-            raise self.error(vkey, "the grid has no rules")
+            raise self.error(vkey, "the grid has no rules; allowed: at least one filled cell")
         self.check_complete(key, [row_var, col_var], row_terms, col_terms, partial)
         ante_arr = np.array(ante, dtype=np.intp)
         cons_arr = np.array(cons)
@@ -452,7 +634,7 @@ class TableReader:
         if len(cons) == len(row_var.terms) * len(col_var.terms):
             full = np.zeros((len(row_var.terms), len(col_var.terms)))
             full[ante_arr[:, 0], ante_arr[:, 1]] = cons_arr
-        return (row_var.name, col_var.name), ante_arr, cons_arr, full
+        return (row_var.name, col_var.name), ante_arr, cons_arr, keys, full
 
     def check_complete(
         self,
@@ -484,13 +666,13 @@ class TableReader:
         variables: dict[str, Variable],
         partial: bool,
         set_name: str,
-    ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, list[str]]:
         if "inputs" not in spec:
-            raise self.error(key, "missing key 'inputs' (the list of the rules' inputs)")
+            raise self.error(f"{key}.inputs", "missing key (the list of the rules' inputs)")
         raw_inputs = spec["inputs"]
-        if not isinstance(raw_inputs, Sequence) or isinstance(raw_inputs, str) or not raw_inputs:
+        if not self.is_list(raw_inputs) or not raw_inputs:
             raise self.error(
-                f"{key}.inputs", f"expected a list of input names, found {_kind(raw_inputs)}"
+                f"{key}.inputs", f"found {describe(raw_inputs)}; allowed: a list of input names"
             )
         inputs = [
             self.input_variable(v, f"{key}.inputs[{i}]", variables, set_name)
@@ -499,8 +681,11 @@ class TableReader:
         names = [v.name for v in inputs]
         self.unique(names, f"{key}.inputs", "input")
         rules = spec["rules"]
-        if not isinstance(rules, Sequence) or isinstance(rules, str) or not rules:
-            raise self.error(f"{key}.rules", f"expected a list of rules, found {_kind(rules)}")
+        if not self.is_list(rules) or not rules:
+            raise self.error(
+                f"{key}.rules",
+                f"found {describe(rules)}; allowed: a list of rules {{if: {{...}}, then: number}}",
+            )
         seen: dict[tuple[int, ...], tuple[int, float]] = {}
         for r, rule in enumerate(rules):
             rkey = f"{key}.rules[{r}]"
@@ -519,7 +704,9 @@ class TableReader:
                 first, old = seen[idx]
                 what = "duplicate rule" if old == value else "conflicting rules"
                 raise self.error(
-                    rkey, f"{what}: same conditions as rules[{first}] (then {old:g} vs {value:g})"
+                    rkey,
+                    f"{what}: same conditions as rules[{first}] (then {_num(old)} vs "
+                    f"{_num(value)}); allowed: one rule per combination of terms",
                 )
             seen[idx] = (r, value)
         if not partial:
@@ -537,7 +724,8 @@ class TableReader:
                     )
         ante = np.array(list(seen), dtype=np.intp)
         cons = np.array([v for _, v in seen.values()])
-        return tuple(names), ante, cons
+        keys = [f"{key}.rules[{r}].then" for r, _ in seen.values()]
+        return tuple(names), ante, cons, keys
 
     def check_all_used(self, variables: dict[str, Variable], sets: dict[str, RuleSet]) -> None:
         """Every variable is some set's input or output: an unused one would still be demanded
@@ -604,7 +792,8 @@ class TableReader:
             if lo < ulo - tol or hi > uhi + tol:
                 raise self.error(
                     f"variables.{name}.universe",
-                    f"set '{name}' outputs values in [{lo:g}, {hi:g}] (its scaled consequents), "
-                    f"outside the universe [{ulo:g}, {uhi:g}] of the variable that feeds them to "
-                    "later sets; widen the universe or fix the consequents/scale",
+                    f"set '{name}' outputs values in [{_num(lo)}, {_num(hi)}] (its scaled "
+                    f"consequents), outside the universe [{_num(ulo)}, {_num(uhi)}] of the "
+                    "variable that feeds them to later sets; widen the universe or fix the "
+                    "consequents/scale",
                 )

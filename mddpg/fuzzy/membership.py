@@ -1,4 +1,6 @@
-"""Membership functions: triangles, trapezoids and shoulders, all as one piecewise-linear shape.
+"""Membership functions: triangles, trapezoids and shoulders, all as one piecewise-linear shape,
+and :class:`TermBank`, a variable's terms evaluated at once (curves from
+:mod:`mddpg.fuzzy.curves` may be mixed in; the piecewise-linear ones keep the fast path).
 
 Every shape is a trapezoid ``(a, b, c, d)`` with ``a <= b <= c <= d``: 0 left of ``a``, rising
 linearly to 1 at ``b``, 1 up to ``c``, falling linearly to 0 at ``d``. ``a == b`` (or ``c == d``)
@@ -22,8 +24,12 @@ import itertools
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # curves are imported only by tables that use them (import time)
+    from mddpg.fuzzy.curves import Curve
 
 EDGE = math.inf  # slope of a vertical edge; (x - b) * EDGE is +-inf, and taken as 0 at x == b
 
@@ -66,6 +72,11 @@ class Trapezoid:
         """The interval ``[b, c]`` where the value is 1."""
         return (self.b, self.c)
 
+    @property
+    def support(self) -> tuple[float, float]:
+        """The open interval ``(a, d)`` where the value is above 0 (and 1 on ``[b, c]``)."""
+        return (self.a, self.d)
+
     def breakpoints(self) -> list[float]:
         """The finite corners of the shape."""
         return [v for v in (self.a, self.b, self.c, self.d) if math.isfinite(v)]
@@ -94,6 +105,10 @@ class Trapezoid:
         if self.kind == "right_shoulder":
             return f"right shoulder (0 up to {self.a:g}, 1 from {self.b:g})"
         return f"trapezoid [{self.a:g}, {self.b:g}, {self.c:g}, {self.d:g}]"
+
+
+if TYPE_CHECKING:
+    Term = Trapezoid | Curve  # one membership function: piecewise linear (fast path) or a curve
 
 
 def _scaled(diff: np.ndarray, slope: float) -> np.ndarray:
@@ -155,35 +170,56 @@ class TermBank:
     """All terms of one variable as parameter arrays, evaluated at once.
 
     ``evaluate(x)`` maps ``x`` of shape ``(n,)`` to memberships of shape ``(T, n)`` (one row per
-    term: contiguous rows make the sums and products over terms cheap).
+    term: contiguous rows make the sums and products over terms cheap). Piecewise-linear terms
+    are evaluated together from parameter arrays; curves, if any, one by one (scikit-fuzzy).
     """
 
-    def __init__(self, terms: list[Trapezoid]) -> None:
+    def __init__(self, terms: list[Term]) -> None:
         self.terms = terms
-        self.b = np.array([[t.b_finite] for t in terms])
-        self.c = np.array([[t.c_finite] for t in terms])
-        self.s_rise = np.array([[t.rise_slope] for t in terms])
-        self.s_fall = np.array([[t.fall_slope] for t in terms])
+        self._curves = tuple((i, t) for i, t in enumerate(terms) if not isinstance(t, Trapezoid))
+        self._line_rows = [i for i, t in enumerate(terms) if isinstance(t, Trapezoid)]
+        lines: list[Trapezoid] = [t for t in terms if isinstance(t, Trapezoid)]
+        self.b = np.array([[t.b_finite] for t in lines]).reshape(-1, 1)
+        self.c = np.array([[t.c_finite] for t in lines]).reshape(-1, 1)
+        self.s_rise = np.array([[t.rise_slope] for t in lines]).reshape(-1, 1)
+        self.s_fall = np.array([[t.fall_slope] for t in lines]).reshape(-1, 1)
         # min(rise, fall) > 0 only on a plateau (b < c, a trapezoid or shoulder's flat top is
         # handled by the slope-0 side); only then the value needs clipping at 1
         self._plateau = any(
-            t.b_finite < t.c_finite and t.rise_slope > 0 and t.fall_slope > 0 for t in terms
+            t.b_finite < t.c_finite and t.rise_slope > 0 and t.fall_slope > 0 for t in lines
         )
         self._edges = bool(np.isinf(self.s_rise).any() or np.isinf(self.s_fall).any())
-        self._scalar = tuple((t.b_finite, t.c_finite, t.rise_slope, t.fall_slope) for t in terms)
-        # for one float: between two consecutive breakpoints every membership is linear, so it
-        # is either 0 or positive on the whole open interval; list the positive terms per interval
-        self._cuts = sorted({p for t in terms for p in t.breakpoints()})
+        self._scalar = tuple(
+            (t.b_finite, t.c_finite, t.rise_slope, t.fall_slope)
+            if isinstance(t, Trapezoid)
+            else (0.0, 0.0, 0.0, 0.0)  # a curve's slot, never read
+            for t in terms
+        )
+        # for one float: between two consecutive breakpoints every piecewise-linear membership is
+        # linear, so it is either 0 or positive on the whole open interval; list the positive
+        # terms per interval (curves are tested at every call)
+        self._cuts = sorted({p for t in lines for p in t.breakpoints()})
         self._cut_set = frozenset(self._cuts)
         cuts = self._cuts
         mids = [(a + b) / 2 for a, b in itertools.pairwise(cuts)]
-        probes = [cuts[0] - 1.0, *mids, cuts[-1] + 1.0]
+        probes = [cuts[0] - 1.0, *mids, cuts[-1] + 1.0] if cuts else [0.0]
         self._candidates = tuple(
-            tuple(i for i, t in enumerate(terms) if t.scalar(x) > 0.0) for x in probes
+            tuple(i for i in self._line_rows if terms[i].scalar(x) > 0.0) for x in probes
         )
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Memberships ``(T, n)`` of ``x`` with shape ``(n,)``."""
+        if not self._curves:
+            return self._evaluate_lines(x)
+        out = np.empty((len(self.terms), x.shape[0]))
+        if self._line_rows:
+            out[self._line_rows] = self._evaluate_lines(x)
+        for i, curve in self._curves:
+            out[i] = curve(x)
+        return out
+
+    def _evaluate_lines(self, x: np.ndarray) -> np.ndarray:
+        """Memberships of the piecewise-linear terms, in their order."""
         rise = x - self.b
         fall = self.c - x
         if self._edges:  # inf * 0 at the foot of a vertical edge: take it as 0
@@ -210,7 +246,7 @@ class TermBank:
         """``(term index, membership)`` of the terms with a membership above 0 at one float."""
         out = []
         if x in self._cut_set:  # on a breakpoint: test every term
-            indices: Iterable[int] = range(len(self._scalar))
+            indices: Iterable[int] = self._line_rows
         else:
             indices = self._candidates[bisect.bisect_right(self._cuts, x)]
         params = self._scalar
@@ -221,4 +257,10 @@ class TermBank:
             m = (r if r < f else f) + 1.0
             if m > 0.0:
                 out.append((i, m if m < 1.0 else 1.0))
+        if self._curves:
+            for i, curve in self._curves:
+                m = curve.scalar(x)
+                if m > 0.0:
+                    out.append((i, m))
+            out.sort()
         return out

@@ -13,13 +13,18 @@ dependency order. Everything is vectorised over arrays of any shape (evaluated i
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mddpg.fuzzy.errors import allowed_list, did_you_mean
-from mddpg.fuzzy.membership import TermBank, Trapezoid
+from mddpg.fuzzy.membership import TermBank
+from mddpg.schema import allowed_list, did_you_mean
+
+if TYPE_CHECKING:
+    from mddpg.fuzzy.membership import Term
 
 CHUNK = 8192  # values per vectorised block: keeps the (n, rules) work arrays in cache
 AND_OPERATORS = ("product", "min")
@@ -40,7 +45,7 @@ class Variable:
     name: str
     unit: str
     universe: tuple[float, float]
-    terms: dict[str, Trapezoid]
+    terms: dict[str, Term]
     bank: TermBank = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -50,6 +55,26 @@ class Variable:
     def term_names(self) -> tuple[str, ...]:
         """Term names in the table's order."""
         return tuple(self.terms)
+
+    @property
+    def peaks(self) -> dict[str, float]:
+        """Where each term peaks inside the universe, in the variable's unit (tick positions).
+
+        A triangle's peak or a trapezoid's plateau centre (clipped into the universe); for a
+        shape that stays at 1 to one side (a shoulder, S, Z, sigmoid) that end of the universe.
+        E.g. ``{"VB": 0.0, "B": 10.0, "N": 20.0, "G": 30.0, "VG": 40.0}``.
+        """
+        lo, hi = self.universe
+        out = {}
+        for name, term in self.terms.items():
+            left, right = term.peak
+            if left == -math.inf:
+                out[name] = lo
+            elif right == math.inf:
+                out[name] = hi
+            else:
+                out[name] = min(max((left + right) / 2.0, lo), hi)
+        return out
 
 
 @dataclass(frozen=True)

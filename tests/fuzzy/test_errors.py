@@ -4,7 +4,10 @@ what is allowed and the "did you mean" suggestion. A small fixture table is muta
 from __future__ import annotations
 
 import copy
+import math
 import re
+import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -189,7 +192,7 @@ def test_unknown_input_in_a_rule() -> None:
 def test_rule_missing_a_condition() -> None:
     t = table()
     del t["sets"]["final"]["rules"][0]["if"]["load"]
-    check(error_of(t), "sets.final.rules[0].if", "missing key 'load'")
+    check(error_of(t), "sets.final.rules[0].if.load", "missing key")
 
 
 # ---------------------------------------------------------------------- completeness
@@ -254,7 +257,7 @@ def test_no_rule_fires_not_a_number() -> None:
     check(
         error_of(t),
         "sets.first.no_rule_fires",
-        "expected 'error' or a number, found the text 'zero'",
+        "found the text 'zero'; allowed: error | a finite number",
     )
 
 
@@ -268,7 +271,7 @@ def test_partial_grid_with_no_rules_at_all() -> None:
 def test_partial_not_a_boolean() -> None:
     t = table()
     t["sets"]["first"]["partial"] = "yes"
-    check(error_of(t), "sets.first.partial", "expected true or false")
+    check(error_of(t), "sets.first.partial", "found the text 'yes'; allowed: true or false")
 
 
 def test_duplicate_rule() -> None:
@@ -313,8 +316,8 @@ def test_breakpoints_out_of_order() -> None:
     check(
         error_of(t),
         "variables.depth.terms.mid",
-        "breakpoints out of order: [0.0, 6.0, 5.0]",
-        "must not decrease",
+        "breakpoints out of order: found [0, 6, 5]",
+        "allowed: breakpoints that do not decrease (a <= b <= c)",
     )
 
 
@@ -330,10 +333,14 @@ def test_wrong_number_of_breakpoints() -> None:
     check(
         error_of(t),
         "variables.depth.terms.high.right_shoulder",
-        "expected 2 breakpoints, found a list of 3",
+        "found a list of 3; allowed: [a, b] (finite numbers)",
     )
     t["variables"]["depth"]["terms"]["high"] = [5, 10]
-    check(error_of(t), "variables.depth.terms.high", "expected a triangle [a, b, c]")
+    check(
+        error_of(t),
+        "variables.depth.terms.high",
+        "found a list of 2; allowed: a triangle [a, b, c], a trapezoid [a, b, c, d]",
+    )
 
 
 def test_unknown_shape_key() -> None:
@@ -379,15 +386,21 @@ def test_terms_leave_the_end_of_the_universe() -> None:
 def test_universe_high_below_low() -> None:
     t = table()
     t["variables"]["depth"]["universe"] = [10, 0]
-    check(error_of(t), "variables.depth.universe", "low must be below high, found [10, 0]")
+    check(
+        error_of(t),
+        "variables.depth.universe",
+        "found [10, 0]; allowed: [low, high] with low < high",
+    )
 
 
 def test_universe_not_a_pair() -> None:
     t = table()
     t["variables"]["depth"]["universe"] = [0, 5, 10]
-    check(error_of(t), "variables.depth.universe", "expected [low, high], found a list of 3")
+    check(error_of(t), "variables.depth.universe", "found a list of 3; allowed: [low, high]")
     t["variables"]["depth"]["universe"] = [0, "ten"]
-    check(error_of(t), "variables.depth.universe[1]", "expected a number, found the text 'ten'")
+    check(
+        error_of(t), "variables.depth.universe[1]", "found the text 'ten'; allowed: a finite number"
+    )
 
 
 def test_set_output_outside_its_variable_universe() -> None:
@@ -407,7 +420,7 @@ def test_set_output_outside_its_variable_universe() -> None:
 # ---------------------------------------------------------------------- consequents, grids
 @pytest.mark.parametrize(
     ("value", "found"),
-    [("abc", "the text 'abc'"), (True, "a boolean (True)"), ([1], "a list of 1")],
+    [("abc", "the text 'abc'"), (True, "the boolean true"), ([1], "a list of 1")],
 )
 def test_grid_consequent_not_a_number(value: object, found: str) -> None:
     t = table()
@@ -415,16 +428,16 @@ def test_grid_consequent_not_a_number(value: object, found: str) -> None:
     check(
         error_of(t),
         "sets.first.grid.values[0][1] (depth=low, speed=fast)",
-        f"expected a number, found {found}",
+        f"found {found}; allowed: a finite number",
     )
 
 
 def test_rule_consequent_not_a_number() -> None:
     t = table()
     t["sets"]["final"]["rules"][0]["then"] = "abc"
-    check(error_of(t), "sets.final.rules[0].then", "expected a number, found the text 'abc'")
+    check(error_of(t), "sets.final.rules[0].then", "found the text 'abc'; allowed: a finite number")
     t["sets"]["final"]["rules"][0]["then"] = float("nan")
-    check(error_of(t), "sets.final.rules[0].then", "expected a number, found the number nan")
+    check(error_of(t), "sets.final.rules[0].then", "found the number nan; allowed: a finite number")
 
 
 def test_grid_with_wrong_number_of_rows() -> None:
@@ -433,7 +446,7 @@ def test_grid_with_wrong_number_of_rows() -> None:
     check(
         error_of(t),
         "sets.first.grid.values",
-        "grid has 2 rows; expected 3, one per term of 'depth' (low, mid, high)",
+        "found a list of 2; allowed: a list of 3 rows, one per term of 'depth' (low, mid, high)",
     )
 
 
@@ -443,7 +456,7 @@ def test_grid_row_with_wrong_length() -> None:
     check(
         error_of(t),
         "sets.first.grid.values[1]",
-        "row 'mid' has a list of 3; expected 2 values, one per term of 'speed' (slow, fast)",
+        "found a list of 3 in row 'mid'; allowed: 2 values, one per term of 'speed' (slow, fast)",
     )
 
 
@@ -464,7 +477,7 @@ def test_grid_and_rules_together_or_neither() -> None:
 def test_rule_list_without_inputs() -> None:
     t = table()
     del t["sets"]["final"]["inputs"]
-    check(error_of(t), "sets.final", "missing key 'inputs'")
+    check(error_of(t), "sets.final.inputs", "missing key")
 
 
 # ---------------------------------------------------------------------- cascade
@@ -525,7 +538,7 @@ def test_scale_and_divide_by_together() -> None:
 def test_divide_by_zero() -> None:
     t = table()
     t["sets"]["final"]["divide_by"] = 0
-    check(error_of(t), "sets.final.divide_by", "must not be 0")
+    check(error_of(t), "sets.final.divide_by", "found the number 0; allowed: a nonzero number")
 
 
 def test_unknown_top_level_key() -> None:
@@ -544,7 +557,7 @@ def test_missing_top_level_key() -> None:
     t = table()
     del t["variables"]
     err = error_of(t)
-    assert str(err) == f"{SRC}: missing key 'variables'"
+    assert str(err) == f"{SRC}: variables: missing key"
 
 
 def test_unknown_set_key() -> None:
@@ -588,18 +601,26 @@ def test_unknown_option() -> None:
 def test_even_terms_errors() -> None:
     t = table()
     t["variables"]["speed"]["terms"] = {"even": ["only"]}
-    check(error_of(t), "variables.speed.terms.even", "expected a list of 2 or more term names")
+    check(
+        error_of(t),
+        "variables.speed.terms.even",
+        "found a list of 1; allowed: a list of 2 or more term names",
+    )
     t["variables"]["speed"]["terms"] = {"even": ["slow", "slow"]}
     check(error_of(t), "variables.speed.terms.even", "term 'slow' is listed twice")
     t["variables"]["speed"]["terms"] = {"even": ["slow", "fast"], "shoulders": "no"}
-    check(error_of(t), "variables.speed.terms.shoulders", "expected true or false")
+    check(
+        error_of(t),
+        "variables.speed.terms.shoulders",
+        "found the text 'no'; allowed: true or false",
+    )
 
 
 def test_term_name_not_text() -> None:
     """YAML reads an unquoted ``no`` as false: the message says to quote it."""
     t = table()
     t["variables"]["load"]["terms"] = {"even": ["small", False]}
-    check(error_of(t), "variables.load.terms.even", "found a boolean (False)", "quote names")
+    check(error_of(t), "variables.load.terms.even", "found the boolean false", "quote names")
 
 
 # ---------------------------------------------------------------------- files
@@ -608,20 +629,19 @@ def test_yaml_that_does_not_parse(tmp_path: Path) -> None:
     path.write_text("variables: [unclosed\nsets: {a: 1\n")
     with pytest.raises(RuleTableError) as info:
         load_rule_system(path)
-    assert str(info.value).startswith(f"{path}: YAML does not parse")
-    assert "line" in str(info.value)
+    assert str(info.value).startswith(f"{path}, line 2: YAML syntax error"), str(info.value)
 
 
 def test_missing_file(tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
-    with pytest.raises(RuleTableError, match="nope.yaml: file not found"):
+    with pytest.raises(RuleTableError, match="nope.yaml': no such file"):
         load_rule_system(path)
 
 
 def test_file_whose_top_is_not_a_mapping(tmp_path: Path) -> None:
     path = tmp_path / "list.yaml"
     path.write_text("- 1\n- 2\n")
-    with pytest.raises(RuleTableError, match="expected a mapping at the top, found a list of 2"):
+    with pytest.raises(RuleTableError, match="list.yaml: found a list of 2; allowed: a mapping"):
         load_rule_system(path)
 
 
@@ -664,3 +684,375 @@ def test_boolean_inputs_are_rejected() -> None:
     values[system.inputs[0]] = np.array([True, False])
     with pytest.raises(ValueError, match="must be numbers, found an array of bool"):
         system.evaluate(values)
+
+
+# ---------------------------------------------------------------------- one error format
+def test_rule_table_error_is_the_project_config_error() -> None:
+    from mddpg import schema
+    from mddpg.fuzzy import errors
+
+    err = error_of({"variables": {}, "sets": {}})
+    assert isinstance(err, schema.ConfigError)
+    assert (err.source, err.key) == (SRC, "variables")
+    assert str(err) == f"{SRC}: variables: {err.detail}"
+    # the "did you mean" helpers are the schema's (rewards/base.py imports them from here)
+    assert errors.did_you_mean is schema.did_you_mean
+    assert errors.allowed_list is schema.allowed_list
+
+
+# ---------------------------------------------------------------------- NaN and inf everywhere
+NAN, INF = float("nan"), float("inf")
+# (dotted key as Hydra writes an override, key path in the message); every numeric field
+NUMERIC_FIELDS = [
+    ("variables.depth.universe.0", "variables.depth.universe[0]"),
+    ("variables.depth.universe.1", "variables.depth.universe[1]"),
+    ("variables.depth.terms.mid.1", "variables.depth.terms.mid[1]"),
+    ("variables.depth.terms.low.left_shoulder.1", "variables.depth.terms.low.left_shoulder[1]"),
+    ("sets.first.grid.values.1.0", "sets.first.grid.values[1][0] (depth=mid, speed=slow)"),
+    ("sets.final.rules.2.then", "sets.final.rules[2].then"),
+    ("sets.first.scale", "sets.first.scale"),
+    ("sets.first.no_rule_fires", "sets.first.no_rule_fires"),
+]
+
+
+@pytest.mark.parametrize("bad", [NAN, INF, -INF], ids=["nan", "inf", "-inf"])
+@pytest.mark.parametrize(("override", "key"), NUMERIC_FIELDS, ids=[k for k, _ in NUMERIC_FIELDS])
+def test_non_finite_numbers_are_refused_in_every_field(override: str, key: str, bad: float) -> None:
+    """In the mapping and as a Hydra override (OmegaConf parses ``=nan`` to a float)."""
+    cfg = OmegaConf.create(table())
+    OmegaConf.update(cfg, override, bad)
+    err = error_of(cfg)
+    check(err, key, f"found the number {bad}", "allowed: ")
+    assert "finite number" in str(err)
+
+
+@pytest.mark.parametrize("bad", [NAN, INF, -INF], ids=["nan", "inf", "-inf"])
+def test_non_finite_divide_by_and_curve_parameters(bad: float) -> None:
+    t = table()
+    t["sets"]["final"]["divide_by"] = bad
+    check(error_of(t), "sets.final.divide_by", f"found the number {bad}; allowed: a finite number")
+    t = table()
+    t["variables"]["depth"]["terms"]["mid"] = {"gauss": [5, bad]}
+    check(error_of(t), "variables.depth.terms.mid.gauss[1]", f"found the number {bad}")
+
+
+def test_nan_and_inf_written_in_a_yaml_file(tmp_path: Path) -> None:
+    text = yaml.safe_dump(table(), sort_keys=False).replace("divide_by: 2", "divide_by: .nan")
+    path = tmp_path / "nan.yaml"
+    path.write_text(text)
+    with pytest.raises(RuleTableError) as info:
+        load_rule_system(path)
+    assert (
+        str(info.value)
+        == f"{path}: sets.final.divide_by: found the number nan; allowed: a finite number"
+    )
+    path.write_text(text.replace("divide_by: .nan", "divide_by: -.inf"))
+    with pytest.raises(RuleTableError, match="found the number -inf; allowed: a finite number"):
+        load_rule_system(path)
+
+
+# ---------------------------------------------------------------------- meaningless numbers
+def test_scale_zero_is_a_constant_output() -> None:
+    t = table()
+    t["sets"]["first"]["scale"] = 0
+    check(
+        error_of(t),
+        "sets.first.scale",
+        "found the number 0",
+        "every output of the set would be 0 whatever the inputs (a constant reward)",
+        "allowed: a nonzero number",
+    )
+    t["sets"]["first"]["scale"] = 0.0
+    check(error_of(t), "sets.first.scale", "constant reward")
+
+
+def one_set(values: list[list[float]], **options: Any) -> dict[str, Any]:
+    """A one-set table: 'depth' x 'speed' of the fixture, the given 3 x 2 grid."""
+    t = table()
+    variables = {k: t["variables"][k] for k in ("depth", "speed")}
+    grid = {"rows": "depth", "cols": "speed", "values": values}
+    return {"variables": variables, "sets": {"s": {"grid": grid, **options}}}
+
+
+def test_divide_by_so_large_that_the_outputs_underflow() -> None:
+    values = [[0.1, 0.2], [0.3, 0.4], [0.5, 0.6]]
+    check(
+        error_of(one_set(values, divide_by=1e308)),
+        "sets.s.divide_by",
+        "found a scale of 1e-308",
+        "below 2.23e-308 (the smallest normal float)",
+        "constant reward",
+    )
+    check(error_of(one_set(values, scale=1e-310)), "sets.s.scale", "the smallest normal float")
+    # a small scale that keeps the outputs normal floats is fine
+    system = load_rule_system(one_set(values, scale=1e-300))
+    assert system.evaluate_point({"depth": 10.0, "speed": 1.0}) == pytest.approx(6e-301)
+
+
+def test_divide_by_so_small_that_its_inverse_overflows() -> None:
+    check(
+        error_of(one_set([[1, 2], [3, 4], [5, 6]], divide_by=1e-320)),
+        "sets.s.divide_by",
+        "found 1e-320, whose inverse overflows",
+        "allowed: |divide_by| above 5.56e-309",
+    )
+
+
+def test_consequents_whose_weighted_sum_overflows() -> None:
+    big = [[1e308, 1e308], [1, 1], [1, 1]]
+    check(
+        error_of(one_set(big)),
+        "sets.s.grid.values[0][0] (depth=low, speed=slow)",
+        "found 1e+308",
+        "magnitudes sum to more than 1.8e+308",
+        "allowed: consequents whose magnitudes sum below 1.8e+308",
+    )
+    t = table()
+    t["sets"]["final"]["rules"][3]["then"] = -1.5e308
+    t["sets"]["final"]["rules"][0]["then"] = -1e308
+    check(error_of(t), "sets.final.rules[3].then", "found -1.5e+308", "overflows to inf")
+
+
+def test_scale_that_makes_the_weighted_sum_overflow() -> None:
+    values = [[1e300, 2e300], [3e300, 4e300], [5e300, 6e300]]  # sum 2.1e301
+    check(
+        error_of(one_set(values, scale=1e8)),
+        "sets.s.scale",
+        "found a scale of 100000000",
+        "(up to 2.1e+301) it overflows to inf",
+        "allowed: |scale| below 8.56e+06",
+    )
+
+
+@pytest.mark.parametrize("and_op", ["product", "min"])
+def test_consequents_just_inside_the_bound_evaluate_to_finite_values(and_op: str) -> None:
+    """The bound is the real one: consequents summing to 0.9 of the largest float, scaled by
+    just under the allowed factor, give finite outputs on both paths."""
+    c = 0.15 * sys.float_info.max  # six cells: the magnitudes sum to 0.9 of the largest float
+    system = load_rule_system(one_set([[c, -c], [c, c], [-c, c]], scale=1.1, **{"and": and_op}))
+    xs = {"depth": np.linspace(0, 10, 101), "speed": np.linspace(0, 1, 101)[::-1]}
+    out = system.evaluate(xs)
+    assert np.all(np.isfinite(out))
+    for d, s in zip(xs["depth"], xs["speed"], strict=True):
+        assert math.isfinite(system.evaluate_point({"depth": float(d), "speed": float(s)}))
+    assert float(np.abs(out).max()) == pytest.approx(1.1 * c, rel=1e-12)
+
+
+def test_universe_whose_width_overflows() -> None:
+    t = table()
+    t["variables"]["depth"]["universe"] = [-1e308, 1e308]
+    check(error_of(t), "variables.depth.universe", "found [-1e+308, 1e+308], whose width overflows")
+
+
+def test_universe_of_zero_width() -> None:
+    t = table()
+    t["variables"]["speed"]["universe"] = [1, 1]
+    check(
+        error_of(t),
+        "variables.speed.universe",
+        "found [1, 1]; allowed: [low, high] with low < high",
+    )
+
+
+@pytest.mark.parametrize(
+    ("shape", "found"),
+    [
+        ([20, 30, 40], "found triangle [20, 30, 40]"),
+        ([10, 20, 30], "found triangle [10, 20, 30]"),  # touches the universe at a foot only
+        ({"right_shoulder": [10, 12]}, "found right shoulder (0 up to 10, 1 from 12)"),
+        ({"left_shoulder": [-5, 0]}, "found left shoulder (1 up to -5, 0 from 0)"),
+        ({"gauss": [1000, 1]}, "found gauss (mean 1000, sigma 1)"),  # exp underflows to 0
+        ({"smf": [10, 20]}, "found smf (foot 10, ceiling 20)"),
+        ({"pimf": [-9, -5, -3, 0]}, "found pimf (a -9, b -5, c -3, d 0)"),
+    ],
+)
+def test_a_term_entirely_outside_its_universe(shape: object, found: str) -> None:
+    t = table()
+    t["variables"]["depth"]["terms"]["extra"] = shape
+    check(
+        error_of(t),
+        "variables.depth.terms.extra",
+        found,
+        "which is 0 on the whole universe [0, 10] (no rule with it can fire)",
+        "allowed: a term above 0 somewhere in the universe",
+    )
+
+
+def test_a_term_peaking_outside_its_universe_warns() -> None:
+    from mddpg.fuzzy.errors import RuleTableWarning
+
+    t = table()
+    t["variables"]["depth"]["terms"]["high"] = [5, 15, 25]
+    with pytest.warns(RuleTableWarning) as record:
+        system = load_rule_system(t, name=SRC)
+    (warning,) = record
+    assert warning.filename == __file__  # it points at the caller of load_rule_system
+    assert str(warning.message) == (
+        f"{SRC}: variables.depth.terms.high: triangle [5, 15, 25] peaks at 15, outside the "
+        "universe [0, 10]: inside it the membership reaches only 0.5 (at 10); move the peak "
+        "inside if that is not meant"
+    )
+    assert system.variables["depth"].terms["high"].scalar(10.0) == 0.5
+
+
+def test_tables_that_mean_what_they_say_do_not_warn() -> None:
+    from ._oracle import AUTHORS, PAPER
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_rule_system(table(), name=SRC)
+        load_rule_system(PAPER)
+        load_rule_system(AUTHORS)
+
+
+def test_a_set_whose_consequents_are_all_equal_warns() -> None:
+    from mddpg.fuzzy.errors import RuleTableWarning
+
+    with pytest.warns(
+        RuleTableWarning,
+        match=r"tiny.yaml: sets.s: every consequent is 2: the set's output is 1 whatever",
+    ):
+        system = load_rule_system(one_set([[2, 2], [2, 2], [2, 2]], scale=0.5), name=SRC)
+    assert system.evaluate_point({"depth": 3.0, "speed": 0.2}) == 1.0
+
+
+# ---------------------------------------------------------------------- curve terms
+@pytest.mark.parametrize(
+    ("shape", "key", "message"),
+    [
+        ({"gauss": [5, 0]}, "gauss", "found sigma = 0; allowed: sigma > 0"),
+        ({"gauss": [5, -1]}, "gauss", "found sigma = -1; allowed: sigma > 0"),
+        ({"gauss": [5]}, "gauss", "found a list of 1; allowed: [mean, sigma] (finite numbers)"),
+        ({"gauss": [5, "wide"]}, "gauss[1]", "found the text 'wide'; allowed: a finite number"),
+        (
+            {"gauss2": [6, 1, 4, 1]},
+            "gauss2",
+            "found mean1 = 6 > mean2 = 4; allowed: mean1 <= mean2",
+        ),
+        ({"gauss2": [4, 1, 6, 0]}, "gauss2", "found sigma1 = 1, sigma2 = 0; allowed: both > 0"),
+        ({"gbell": [0, 2, 5]}, "gbell", "found width = 0, slope = 2; allowed: both > 0"),
+        ({"gbell": [1, -2, 5]}, "gbell", "found width = 1, slope = -2; allowed: both > 0"),
+        ({"sigmoid": [5, 0]}, "sigmoid", "found slope = 0 (a constant 0.5)"),
+        ({"smf": [6, 6]}, "smf", "found [6, 6]; allowed: foot < ceiling"),
+        ({"zmf": [6, 2]}, "zmf", "found [6, 2]; allowed: ceiling < foot"),
+        ({"pimf": [0, 5, 4, 10]}, "pimf", "found [0, 5, 4, 10]; allowed: a < b <= c < d"),
+        ({"pimf": [0, 0, 4, 10]}, "pimf", "found [0, 0, 4, 10]; allowed: a < b <= c < d"),
+        ({"gaus": [5, 1]}, "gaus", "unknown key; allowed: left_shoulder"),
+        (
+            {"gauss": [5, 1], "smf": [0, 1]},
+            "",
+            "found 2 shape keys (gauss, smf); allowed: exactly one",
+        ),
+    ],
+)
+def test_bad_curve_parameters(shape: object, key: str, message: str) -> None:
+    t = table()
+    t["variables"]["depth"]["terms"]["mid"] = shape
+    full = "variables.depth.terms.mid" + (f".{key}" if key else "")
+    err = error_of(t)
+    check(err, full, message)
+    if key == "gaus":
+        assert "did you mean 'gauss'?" in str(err)
+
+
+def test_curves_leaving_a_gap_in_the_universe() -> None:
+    """Gaussians are positive everywhere on paper, but their float values underflow to 0 some
+    38 sigmas away: narrow ones leave a gap where no rule could fire."""
+    t = table()
+    t["variables"]["depth"]["terms"] = {
+        "low": {"gauss": [0, 0.05]},
+        "mid": {"gauss": [5, 0.05]},
+        "high": {"gauss": [10, 0.05]},
+    }
+    err = error_of(t)
+    check(err, "variables.depth.terms", "the terms leave (", "of the universe [0, 10] uncovered")
+    assert "leave (1.930" in str(err), str(err)  # 38.6 sigmas from the first mean
+    for name in ("low", "mid", "high"):
+        t["variables"]["depth"]["terms"][name]["gauss"][1] = 0.5
+    system = load_rule_system(t, name=SRC)
+    assert math.isfinite(system.evaluate_point({"depth": 2.5, "speed": 0.3, "load": 0.1}))
+
+
+# ---------------------------------------------------------------------- files and names
+def test_duplicate_key_in_a_file_names_the_line(tmp_path: Path) -> None:
+    path = tmp_path / "dup.yaml"
+    text = yaml.safe_dump(table(), sort_keys=False)
+    path.write_text(
+        text.replace(
+            "  first:\n    and: product\n", "  first:\n    and: product\n    and: min\n", 1
+        )
+    )
+    with pytest.raises(RuleTableError) as info:
+        load_rule_system(path)
+    line = text.splitlines().index("    and: product") + 2
+    assert str(info.value) == (
+        f"{path}, line {line}: and: duplicate key (first given at line {line - 1}); "
+        "give each key once"
+    )
+
+
+def test_numbers_without_a_dot_in_a_file_are_numbers(tmp_path: Path) -> None:
+    """``1e-3`` is text for plain YAML 1.1 but a float for OmegaConf: a file reads like Hydra."""
+    text = yaml.safe_dump(table(), sort_keys=False).replace("divide_by: 2", "divide_by: 2e+0")
+    path = tmp_path / "exp.yaml"
+    path.write_text(text.replace("universe:\n    - 0\n    - 10", "universe:\n    - 0\n    - 1e1"))
+    system = load_rule_system(path)
+    assert system.sets["final"].scale == 0.5
+    assert system.variables["depth"].universe == (0.0, 10.0)
+
+
+def test_interpolation_that_does_not_resolve() -> None:
+    cfg = OmegaConf.create(table())
+    cfg.sets.first.scale = "${nowhere}"
+    err = error_of(cfg)
+    assert err.key == ""
+    assert str(err).startswith(f"{SRC}: cannot be resolved: ")
+    assert "nowhere" in str(err)
+
+
+def test_a_shipped_table_by_name(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from mddpg.resources import ENV_VAR
+
+    from ._oracle import PAPER
+
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    monkeypatch.chdir(tmp_path)  # an empty working directory: only the shipped tables
+    system = load_rule_system("reward/paper")
+    assert Path(system.source).resolve() == PAPER.resolve()
+    by_path = load_rule_system(PAPER)
+    at = {"depth": 12.0, "dz": 0.7, "force": 40.0, "moment": 2.0}
+    assert system.evaluate_point(at) == by_path.evaluate_point(at)
+
+
+def test_a_user_table_by_name_comes_first(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from mddpg.resources import ENV_VAR
+
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "rules" / "reward").mkdir(parents=True)
+    mine = tmp_path / "rules" / "reward" / "mine.yaml"
+    mine.write_text(yaml.safe_dump(table(), sort_keys=False))
+    system = load_rule_system("reward/mine")
+    assert Path(system.source).resolve() == mine.resolve()
+    assert system.inputs == ("depth", "speed", "load")
+    # a relative path is relative to the working directory, as before
+    assert load_rule_system("rules/reward/mine.yaml").source == "rules/reward/mine.yaml"
+
+
+def test_an_unknown_table_name_lists_where_it_looked(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from mddpg.fuzzy.errors import RuleTableNotFoundError
+    from mddpg.resources import ENV_VAR, ConfigNotFoundError
+
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(RuleTableNotFoundError) as info:
+        load_rule_system("reward/papr")
+    err = info.value
+    assert isinstance(err, RuleTableError)
+    assert isinstance(err, ConfigNotFoundError)
+    msg = str(err)
+    assert msg.startswith("rule table 'reward/papr': not found; looked in ")
+    assert "reward/paper" in msg and "reward/authors_code" in msg
+    assert "(did you mean 'reward/paper'?)" in msg

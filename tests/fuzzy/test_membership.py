@@ -278,3 +278,48 @@ def test_active_terms_equal_testing_every_term() -> None:
     for x in xs:
         full = [(i, t.scalar(float(x))) for i, t in enumerate(terms) if t.scalar(float(x)) > 0]
         assert bank.active(float(x)) == full, x
+
+
+# ---------------------------------------------------------------------- against scikit-fuzzy
+def _skfuzzy_corners(shape: Trapezoid, lo: float, hi: float) -> list[float]:
+    """The shape's corners for ``skfuzzy.trapmf``, a shoulder's infinite ones moved to the grid's
+    ends (there the shoulder is 1, as trapmf is on its plateau)."""
+    return [min(max(v, lo), hi) for v in (shape.a, shape.b, shape.c, shape.d)]
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=SHAPE_IDS)
+def test_triangles_and_trapezoids_equal_scikit_fuzzy(shape: Trapezoid) -> None:
+    """Our piecewise-linear shapes, both paths, against scikit-fuzzy's trimf / trapmf (1e-12) on
+    a grid holding every breakpoint, its float neighbours and random points."""
+    import skfuzzy
+
+    xs = _probe_points([shape], np.random.default_rng(5))
+    lo, hi = float(xs.min()), float(xs.max())
+    corners = _skfuzzy_corners(shape, lo, hi)
+    if shape.kind == "triangle":
+        theirs = skfuzzy.membership.trimf(xs, [shape.a, shape.b, shape.d])
+        np.testing.assert_array_equal(
+            theirs, skfuzzy.membership.trapmf(xs, [shape.a, shape.b, shape.b, shape.d])
+        )
+    else:
+        theirs = skfuzzy.membership.trapmf(xs, corners)
+    np.testing.assert_allclose(shape(xs), theirs, rtol=0, atol=1e-12)
+    scalar = np.array([shape.scalar(float(x)) for x in xs])
+    np.testing.assert_allclose(scalar, theirs, rtol=0, atol=1e-12)
+    bank = TermBank([shape]).evaluate(xs)[0]
+    np.testing.assert_allclose(bank, theirs, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(GRID_FLOATS, min_size=4, max_size=4).map(sorted))
+def test_random_trapezoids_equal_scikit_fuzzy(pts: list[float]) -> None:
+    import skfuzzy
+
+    shape = Trapezoid(*pts)
+    xs = np.array(sorted({*np.linspace(-110, 110, 881), *pts}))
+    theirs = skfuzzy.membership.trapmf(xs, pts)
+    np.testing.assert_allclose(shape(xs), theirs, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([shape.scalar(float(x)) for x in xs], theirs, rtol=0, atol=1e-12)
+    tri = triangle(pts[0], pts[1], pts[3])
+    theirs = skfuzzy.membership.trimf(xs, [pts[0], pts[1], pts[3]])
+    np.testing.assert_allclose(tri(xs), theirs, rtol=0, atol=1e-12)

@@ -124,6 +124,32 @@ def test_cell_value_at_term_peaks(table: str, set_name: str) -> None:
         assert float(system.evaluate_all(point)[set_name]) == pytest.approx(want, abs=1e-14)
 
 
+@pytest.mark.parametrize("table", ["paper", "authors"])
+def test_variable_peaks_are_the_term_peaks(table: str) -> None:
+    """``Variable.peaks`` (tick positions for plots) equals the peaks worked out by hand."""
+    for name, peaks in PEAKS[table].items():
+        assert SYSTEMS[table].variables[name].peaks == pytest.approx(peaks), name
+    # the shoulders sit at the ends of the universe, the inner terms at their peaks
+    assert SYSTEMS["paper"].variables["translation_depth"].peaks == pytest.approx(
+        {"VB": -1, "B": -0.75, "N": -0.5, "G": -0.25, "VG": 0}
+    )
+
+
+def test_variable_peaks_of_plateaus_and_curves() -> None:
+    from mddpg.fuzzy import Trapezoid, Variable
+    from mddpg.fuzzy.curves import Gauss, S, Sigmoid
+
+    terms = {
+        "a": Trapezoid(-5, 1, 3, 4),
+        "b": Gauss(5, 1),
+        "c": Sigmoid(7, -1),
+        "d": S(8, 9),
+        "e": Trapezoid(8, 9, 12, 13),
+    }
+    var = Variable(name="v", unit="-", universe=(0.0, 10.0), terms=terms)
+    assert var.peaks == {"a": 2.0, "b": 5.0, "c": 0.0, "d": 10.0, "e": 10.0}
+
+
 def test_overlapping_shoulder_averages_by_hand() -> None:
     """Authors' table at force = 25 N (VG shoulder and G peak both 1) and moment = 5 Nm (VB):
     min AND gives weight 1 to (VB, VG) and (VB, G): (1.4142 + 2) / 2 / 4."""
