@@ -1,10 +1,23 @@
 """Steps per second of the simulator: one environment, batches of 64 and 4096, and the slow
 sampled reference (contact circles sampled at 20000 points, as the authors' code does), all in
-this run.  Run: ``/work/venv/bin/python bench/env.py``; ``--p-controller`` instead prints the P
-controller's success rate and mean steps over 200 episodes for every task and start."""
+this run.
+
+    python bench/env.py                                      # the speed figures
+    python bench/env.py --p-controller                       # P controller, the default tasks
+    python bench/env.py --p-controller --task triple_peg --task my.yaml --controller authors_code
+    python bench/env.py --p-controller --task single_peg,quad_peg --start robustness -n 50
+
+``--p-controller`` prints the P controller's success rate and mean steps over ``-n`` episodes
+(200) for every task, controller and start. ``--task`` (repeatable, or a comma list) takes any
+task name (``conf/task/``, the user's folders first) or YAML path; ``--controller`` likewise a
+table of ``rules/controller/`` (default ``paper_sim``). Without ``--task`` the default rows
+(:data:`DEFAULT_ROWS`) are printed. An unknown name stops before any episode, naming the known
+ones.
+"""
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -65,21 +78,46 @@ def bench_reference(n: int = 20) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def p_controller_table(n: int = 200) -> None:
-    """P controller alone (zero revision), n episodes per task and start: the paper_sim gains,
-    the authors' gains on the authors' task, and both on quad_peg."""
+DEFAULT_ROWS = (
+    ("dual_peg", "paper_sim"),
+    ("dual_peg_authors", "authors_code"),
+    ("single_peg", "paper_sim"),
+    ("triple_peg", "paper_sim"),
+    ("quad_peg", "paper_sim"),
+    ("quad_peg", "authors_code"),
+)
+"""(task, controller) rows of ``--p-controller`` without ``--task``: the paper_sim gains, the
+authors' gains on the authors' task, and both on quad_peg."""
+
+
+def p_controller_rows(
+    tasks: list[str] | None, controllers: list[str] | None
+) -> list[tuple[str, str]]:
+    """The (task, controller) rows: every given task with every given controller (default
+    ``paper_sim``), or :data:`DEFAULT_ROWS` without tasks. Every name is loaded here, so an
+    unknown one is a :class:`mddpg.schema.ConfigError` (with the known names) before any
+    episode runs."""
+    if tasks:
+        rows = [(t, c) for t in tasks for c in (controllers or ["paper_sim"])]
+    elif controllers:
+        rows = [(t, c) for t in dict.fromkeys(t for t, _ in DEFAULT_ROWS) for c in controllers]
+    else:
+        rows = list(DEFAULT_ROWS)
+    for task in dict.fromkeys(t for t, _ in rows):
+        load_task(task)
+    for controller in dict.fromkeys(c for _, c in rows):
+        PForceController(controller)
+    return rows
+
+
+def p_controller_table(
+    rows: list[tuple[str, str]], n: int = 200, starts: tuple[str, ...] = ("random", "robustness")
+) -> None:
+    """P controller alone (zero revision), ``n`` episodes per row and start."""
     from mddpg.envs import REASONS
 
-    rows = [
-        ("dual_peg", "paper_sim"),
-        ("dual_peg_authors", "authors_code"),
-        ("single_peg", "paper_sim"),
-        ("triple_peg", "paper_sim"),
-        ("quad_peg", "paper_sim"),
-        ("quad_peg", "authors_code"),
-    ]
     for name, controller in rows:
-        for start in ("random", "robustness"):
+        for start in starts:
             t = load_task(name)
             sim = BatchedPegInHole(t, PForceController(controller), n, seed=0)
             sim.reset(mode=start)
@@ -88,20 +126,55 @@ def p_controller_table(n: int = 200) -> None:
             for _ in range(t.k_max):
                 _, _, term, trunc, info = sim.step(np.zeros((n, 6)))
                 new = (term | trunc) & ~done
-                reason[new], steps[new] = info["reason"][new], info["steps"][new]
+                code = info["reason_code"] if "reason_code" in info else info["reason"]
+                reason[new], steps[new] = code[new], info["steps"][new]
                 done |= term | trunc
             ok = reason == 1
-            counts = {REASONS[i]: int((reason == i).sum()) for i in range(1, 5)}
+            counts = {REASONS[i]: int((reason == i).sum()) for i in range(1, len(REASONS))}
             mean = f"{steps[ok].mean():.1f}" if ok.any() else "-"
             print(
-                f"{name:17s} {controller:13s} {start:10s} success {ok.mean():6.1%}  "
+                f"{t.name:17s} {controller:13s} {start:10s} success {ok.mean():6.1%}  "
                 f"mean steps {mean:>5s}  {counts}"
             )
 
 
-def main() -> None:
-    if "--p-controller" in sys.argv:
-        p_controller_table()
+def _names(values: list[str] | None) -> list[str] | None:
+    """Repeated and comma-separated values as one list (``None`` when none were given)."""
+    if not values:
+        return None
+    return [v.strip() for value in values for v in value.split(",") if v.strip()]
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--p-controller", action="store_true", help="P controller table")
+    parser.add_argument("--task", action="append", help="task name or YAML path (repeatable)")
+    parser.add_argument("--controller", action="append", help="controller table (repeatable)")
+    parser.add_argument("--start", action="append", help="random, robustness (repeatable)")
+    parser.add_argument("-n", type=int, default=200, help="episodes per row and start")
+    args = parser.parse_args(argv)
+    if not args.p_controller and (args.task or args.controller or args.start):
+        parser.error("--task, --controller and --start need --p-controller")
+    if args.n < 1:
+        parser.error(f"-n: expected a whole number >= 1, found {args.n}")
+    starts = _names(args.start) or ["random", "robustness"]
+    bad = [s for s in starts if s not in ("random", "robustness")]
+    if bad:
+        parser.error(f"--start: found '{bad[0]}'; allowed: random, robustness")
+    args.start = tuple(starts)
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    if args.p_controller:
+        from mddpg.schema import ConfigError
+
+        try:
+            rows = p_controller_rows(_names(args.task), _names(args.controller))
+        except ConfigError as exc:
+            raise SystemExit(f"error: {exc}") from None
+        p_controller_table(rows, args.n, args.start)
         return
     ref = bench_reference()
     one = bench_single()

@@ -10,15 +10,76 @@ per group) into the Hydra run folder.
 from __future__ import annotations
 
 import csv
-from collections import defaultdict
 from pathlib import Path
 
 import hydra
 import numpy as np
+import pydantic
 from omegaconf import DictConfig
+from pydantic import model_validator
 
-from mddpg.analysis.curves import find_runs, load_metrics, plot_compare, plot_run, rolling_mean
-from mddpg.config import CONF_DIR, register_resolvers
+from mddpg.analysis.app import app_source
+from mddpg.analysis.curves import (
+    find_runs,
+    load_metrics,
+    plot_compare,
+    plot_run,
+    rolling_mean,
+    run_overrides,
+    run_title,
+    short_labels,
+)
+from mddpg.config import CONF_DIR, register_resolvers, to_plain
+from mddpg.schema import Bool, ConfigError, Int, Invalid, Schema, validate
+
+FINAL_KEYS = ("steps", "return", "success")
+
+
+class PlotCurvesAppSchema(Schema):
+    """The composed config of ``mddpg-plot-curves`` (``conf/plot_curves.yaml``)."""
+
+    runs: list[str] | str | None = None  # run folders and/or folders holding runs
+    window: Int = pydantic.Field(ge=1)  # episodes of the rolling mean
+    pool: list[str] = ["seed"]  # override keys that do not split groups
+    each: Bool = True  # also one panel figure per run
+
+    @model_validator(mode="after")
+    def _check(self) -> PlotCurvesAppSchema:
+        if not self.runs:
+            raise Invalid(
+                "runs",
+                f"found {self.runs!r}; allowed: a list of run or sweep folders, "
+                "e.g. 'runs=[outputs/train/<time>]'",
+            )
+        return self
+
+
+Metrics = dict[str, np.ndarray]
+
+
+def group_runs(
+    metrics: dict[Path, Metrics], pool: list[str]
+) -> tuple[dict[str, list[Metrics]], dict[str, list[str]]]:
+    """Runs grouped by their overrides minus the keys in ``pool``: (label -> metrics of its
+    runs, label -> its overrides)."""
+    groups: dict[str, list[Metrics]] = {}
+    overrides: dict[str, list[str]] = {}
+    for run, m in metrics.items():
+        kept = run_overrides(run, pool)
+        label = run.name if kept is None else (" ".join(kept) or "default")
+        groups.setdefault(label, []).append(m)
+        overrides.setdefault(label, kept if kept is not None else [run.name])
+    return groups, overrides
+
+
+def legend_labels(overrides: dict[str, list[str]]) -> tuple[list[str], list[str]]:
+    """Labels for the legend (the groups' overrides without those all share) and the shared
+    overrides; the full labels where shortening would make two alike."""
+    labels, shared = short_labels(list(overrides.values()))
+    if len(set(labels)) < len(labels):
+        return list(overrides), []
+    return labels, shared
+
 
 register_resolvers()
 
@@ -28,50 +89,35 @@ def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-curves``."""
     from hydra.core.hydra_config import HydraConfig
 
-    from mddpg.analysis.curves import run_label
-
     out = Path(HydraConfig.get().runtime.output_dir)
     try:
-        if not cfg.runs:
-            raise ValueError("runs: give run or sweep folders, e.g. 'runs=[outputs/train/<time>]'")
-        given = [cfg.runs] if isinstance(cfg.runs, str) else list(cfg.runs)
-        runs = find_runs([Path(p) for p in given])
-        window = cfg.window
-        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
-            raise ValueError(f"window: expected a whole number of episodes >= 1, found {window!r}")
-        if not isinstance(cfg.each, bool):
-            raise ValueError(f"each: expected true or false, found {cfg.each!r}")
-        groups: dict[str, list] = defaultdict(list)
-        for k, run in enumerate(runs):
-            metrics = load_metrics(run / "metrics.csv")
-            groups[run_label(run, list(cfg.pool))].append(metrics)
-            if cfg.each:
-                plot_run(metrics, out / f"curves_{k}.png", title=str(run), window=window)
-    except (ValueError, FileNotFoundError) as exc:
+        c = validate(PlotCurvesAppSchema, to_plain(cfg), app_source("plot_curves"))
+        given = [c.runs] if isinstance(c.runs, str) else list(c.runs or [])
+        runs = find_runs([Path(p) for p in given], source=app_source("plot_curves", ("runs",)))
+        metrics = {run: load_metrics(run / "metrics.csv") for run in runs}
+    except ConfigError as exc:
         raise SystemExit(f"error: {exc}") from None
+    groups, overrides = group_runs(metrics, c.pool)
+    window = c.window
+    if c.each:
+        for k, (run, m) in enumerate(metrics.items()):
+            plot_run(m, out / f"curves_{k}.png", title=run_title(run), window=window)
+    labels, shared = legend_labels(overrides)
+    title = f"{len(runs)} runs, rolling mean of {window} episodes"
+    if shared:
+        title += f"; every group: {' '.join(shared)}"
     plot_compare(
-        groups,
+        dict(zip(labels, groups.values(), strict=True)),
         out / "compare.png",
         window=window,
-        title=f"{len(runs)} runs, rolling mean of {window} episodes",
+        title=title,
     )
     with (out / "compare.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["group", "runs", "final_steps", "final_return", "final_success"])
+        w.writerow(["group", "runs", *(f"final_{k}" for k in FINAL_KEYS)])
         for label, ms in groups.items():
-            final = {
-                k: np.mean([rolling_mean(m[k], window)[-1] for m in ms])
-                for k in ("steps", "return", "success")
-            }
-            w.writerow(
-                [
-                    label,
-                    len(ms),
-                    f"{final['steps']:.4g}",
-                    f"{final['return']:.4g}",
-                    f"{final['success']:.4g}",
-                ]
-            )
+            final = {k: np.mean([rolling_mean(m[k], window)[-1] for m in ms]) for k in FINAL_KEYS}
+            w.writerow([label, len(ms), *(f"{final[k]:.4g}" for k in FINAL_KEYS)])
             print(
                 f"{label:40} runs={len(ms)} last-{window} steps {final['steps']:.2f} "
                 f"return {final['return']:.3f} success {final['success']:.2f}"

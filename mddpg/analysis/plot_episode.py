@@ -6,26 +6,78 @@
 
 Without ``run`` the policy is the zero revision, i.e. the P controller alone (``controller=null``:
 zero pose increments). With ``run`` the trained policy of that run and the P controller are drawn
-side by side from the same start pose and noise (the run's own task and controller are used).
-The figure and a CSV of the trace(s) go to the Hydra run folder.
+side by side from the same start pose and noise, both with the run's own task and controller
+(the policy was trained to revise that controller): ``task=`` and ``controller=`` are refused
+with ``run=``. The figure and a CSV of the trace(s) go to the Hydra run folder.
 """
 
 from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import Any, Literal
 
 import hydra
-from omegaconf import DictConfig, OmegaConf
+import pydantic
+from omegaconf import DictConfig
+from pydantic import model_validator
 
+from mddpg.analysis.app import app_source, command_overrides, override_key
 from mddpg.analysis.traces import plot_traces
-from mddpg.config import CONF_DIR, group_source, register_resolvers
-from mddpg.envs import load_task
-from mddpg.evaluate import EpisodeTrace, run_episode, zero_policy
-from mddpg.registration import make_env
+from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
+from mddpg.schema import ConfigError, Int, Invalid, Num, Schema, describe, validate
+
+RUN_OWN_KEYS = ("task", "controller")
+"""Keys a run brings itself: given with ``run=`` they are refused."""
 
 
-def write_trace_csv(traces: dict[str, EpisodeTrace], path: Path) -> None:
+class PlotEpisodeAppSchema(Schema):
+    """The composed config of ``mddpg-plot-episode`` (``conf/plot_episode.yaml``); ``task`` is
+    checked by :func:`mddpg.envs.load_task`, ``controller`` by its loader."""
+
+    task: dict[str, Any]
+    controller: str | None
+    start: Literal["random", "robustness", "exact"]
+    pose: list[Num] | None = None  # [Px, Py, Pz, Ox, Oy, Oz] mm, deg
+    seed: Int = pydantic.Field(ge=0)
+    run: str | None = None
+    out: str = "episode.png"
+
+    @model_validator(mode="after")
+    def _check(self) -> PlotEpisodeAppSchema:
+        if self.pose is not None and len(self.pose) != 6:
+            raise Invalid(
+                "pose",
+                f"found {describe(self.pose)}; allowed: null or 6 numbers "
+                "[Px, Py, Pz, Ox, Oy, Oz] (mm, deg)",
+            )
+        if Path(self.out).name != self.out or not self.out.endswith(".png"):
+            raise Invalid(
+                "out",
+                f"found {describe(self.out)}; allowed: a file name ending in .png "
+                "(it is written into the run folder)",
+            )
+        return self
+
+
+def refuse_run_overrides(overrides: list[str], run: str, source: str) -> None:
+    """With ``run=``, overrides of ``task`` or ``controller`` are a :class:`ConfigError`: the
+    run's own task and controller are used, and the message says how to plot another."""
+    for o in overrides:
+        key = override_key(o)
+        top = key.split(".")[0].split("@")[0]
+        if top in RUN_OWN_KEYS:
+            raise ConfigError(
+                source,
+                key,
+                f"found {o} with run={run}; allowed: no {top}= with run= (the trained policy "
+                "and the P controller run with the task and controller the run was trained "
+                f"with); to plot the P controller with another table, drop run=: "
+                f"mddpg-plot-episode {o}",
+            )
+
+
+def write_trace_csv(traces: dict[str, Any], path: Path) -> None:
     """One row per policy and state: policy, step, depth, Fx..Fz, Mx..Mz."""
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
@@ -43,6 +95,24 @@ def write_trace_csv(traces: dict[str, EpisodeTrace], path: Path) -> None:
                 )
 
 
+def _run_policies(run: Path) -> tuple[Any, dict[str, Any], str]:
+    """(env, {name: policy}, label) of a training run: its trained policy (weights restored,
+    normalised observations) and the P controller, on the run's own env."""
+    from mddpg.runs.compose import build
+    from mddpg.runs.evaluation import zero_policy
+    from mddpg.runs.files import CHECKPOINT, load_checkpoint, restore
+
+    state = load_checkpoint(run / CHECKPOINT)
+    parts = build(dict(state["config"]), {"app": f"{run / CHECKPOINT} (the run's config)"})
+    restore(parts, state)
+    agent, norm = parts.agent, parts.normalize
+
+    def trained(obs: Any) -> Any:
+        return agent.act(norm(obs))
+
+    return parts.env, {"mddpg": trained, "p_controller": zero_policy}, run.name
+
+
 register_resolvers()
 
 
@@ -51,40 +121,40 @@ def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-episode``."""
     from hydra.core.hydra_config import HydraConfig
 
-    c = OmegaConf.to_container(cfg, resolve=True)
+    from mddpg.envs import load_task
+    from mddpg.registration import make_env
+    from mddpg.runs.evaluation import run_test_episode, zero_policy
+
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
-        out = str(c["out"])
-        if Path(out).name != out or not out.endswith(".png"):
-            raise ValueError(
-                f"out: expected a file name ending in .png (it is written into the run folder), "
-                f"found {out!r}"
-            )
-        if c["run"]:
-            from mddpg.train import CHECKPOINT, build, load_checkpoint, restore
-
-            state = load_checkpoint(Path(c["run"]) / CHECKPOINT)
-            parts = build(state["config"])
-            restore(parts, state)
-            env = parts.env
-
-            def trained(obs):
-                return parts.agent.act(parts.normalize(obs))
-
-            policies = {"mddpg": trained, "p_controller": zero_policy}
-            title = f"{c['run']} / {c['start']}"
+        c = validate(PlotEpisodeAppSchema, to_plain(cfg), app_source("plot_episode"))
+        if c.run:
+            refuse_run_overrides(command_overrides(), c.run, app_source("plot_episode"))
+            env, policies, label = _run_policies(Path(c.run))
         else:
-            task = load_task(c["task"], source=group_source("task"))
-            env = make_env(task=task, controller=c["controller"])
-            policies = {"p_controller" if c["controller"] else "zero increments": zero_policy}
-            title = f"{task.name} / {c['controller']} / {c['start']}"
+            task = load_task(c.task, source=group_source("task"))
+            env = make_env(task=task, controller=c.controller)
+            name = "p_controller" if c.controller else "zero increments"
+            policies = {name: zero_policy}
+            label = f"{task.name}, controller={c.controller}"
         traces = {
-            name: run_episode(env, pol, int(c["seed"]), c["start"], c["pose"])
+            name: run_test_episode(env, pol, c.seed, c.start, c.pose)
             for name, pol in policies.items()
         }
-    except (ValueError, FileNotFoundError) as exc:
+    except ConfigError as exc:
         raise SystemExit(f"error: {exc}") from None
-    figure = plot_traces(traces, out_dir / out, title)
+    task = getattr(env, "unwrapped", env).task
+    seed_text = f"seed={c.seed}" if c.pose is None else "given pose"
+    if c.run:
+        label = f"{label}: {task.name}"
+    figure = plot_traces(
+        traces,
+        out_dir / c.out,
+        f"{label}, start={c.start}, {seed_text}",
+        goal_depth=task.goal_depth,
+        max_force=task.max_force,
+        max_moment=task.max_moment,
+    )
     write_trace_csv(traces, figure.with_suffix(".csv"))
     for name, t in traces.items():
         outcome = "success" if t.success else t.reason

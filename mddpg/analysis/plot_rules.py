@@ -7,14 +7,16 @@ inputs, the others held fixed) and a ``.csv`` of every grid beside its picture.
 
 from __future__ import annotations
 
-import logging
 from pathlib import Path
+from typing import Any
 
 import hydra
 import matplotlib.pyplot as plt
 import numpy as np
+import pydantic
 from omegaconf import DictConfig
 
+from mddpg.analysis.app import app_source, check_names
 from mddpg.analysis.rule_plots import (
     Surface,
     default_slices,
@@ -23,9 +25,47 @@ from mddpg.analysis.rule_plots import (
     surface_grid,
 )
 from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
-from mddpg.fuzzy import RuleSystem, RuleTableError, load_rule_system
+from mddpg.fuzzy import RuleSystem, load_rule_system
+from mddpg.schema import ConfigError, Int, Num, Schema, allowed_list, did_you_mean, validate
 
-log = logging.getLogger(__name__)
+
+class PlotOptions(Schema):
+    """``plot:`` of ``conf/plot_rules.yaml``."""
+
+    resolution: Int = pydantic.Field(ge=2, le=2001)  # grid points per axis
+    dpi: Int = pydantic.Field(ge=10, le=1200)
+    slices: list[tuple[str, str]] | None = None  # pairs of crisp inputs; null: every pair
+    fixed: dict[str, Num] = {}  # crisp input -> value held in slices
+
+
+class PlotRulesAppSchema(Schema):
+    """The composed config of ``mddpg-plot-rules``: the table (checked by its loader) and
+    :class:`PlotOptions`."""
+
+    rules: dict[str, Any]
+    plot: PlotOptions
+
+
+def check_plot_options(system: RuleSystem, plot: PlotOptions, source: str) -> None:
+    """The inputs named in ``plot.slices`` and ``plot.fixed`` are crisp inputs of ``system``
+    (a :class:`ConfigError` naming the key otherwise); a slice's two axes differ."""
+    what = f"a crisp input of {system.source}"
+    check_names(plot.fixed, system.inputs, source, "plot.fixed", what)
+    for i, pair in enumerate(plot.slices or []):
+        for j, name in enumerate(pair):
+            if name not in system.inputs:
+                raise ConfigError(
+                    source,
+                    f"plot.slices[{i}][{j}]",
+                    f"found '{name}', not {what}; allowed: {allowed_list(system.inputs)}"
+                    f"{did_you_mean(name, system.inputs)}",
+                )
+        if pair[0] == pair[1]:
+            raise ConfigError(
+                source,
+                f"plot.slices[{i}]",
+                f"found [{pair[0]}, {pair[1]}]; allowed: two different crisp inputs",
+            )
 
 
 def write_surface_csv(surface: Surface, path: Path) -> None:
@@ -71,10 +111,7 @@ def plot_rule_system(
     for x_name, y_name in slices if slices is not None else default_slices(system):
         for axis in (x_name, y_name):
             if axis not in system.inputs:
-                raise ValueError(
-                    f"plot.slices names {axis!r}, not a crisp input of "
-                    f"{system.source}; inputs: {', '.join(system.inputs)}"
-                )
+                raise ValueError(f"slice axis {axis!r} is not a crisp input of {system.source}")
         surface = surface_grid(system, x_name, y_name, fixed=fixed, resolution=resolution)
         title = f"cascade output '{system.output}' over {x_name} x {y_name}"
         save(plot_surface(system, surface, title), f"cascade_{x_name}_{y_name}.png")
@@ -92,22 +129,20 @@ def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
     try:
-        system = load_rule_system(to_plain(cfg.rules), name=group_source("rules"))
-    except RuleTableError as exc:
+        c = validate(PlotRulesAppSchema, to_plain(cfg), app_source("plot_rules"))
+        system = load_rule_system(c.rules, name=group_source("rules"))
+        check_plot_options(system, c.plot, app_source("plot_rules", ("plot",)))
+    except ConfigError as exc:
         raise SystemExit(f"error: {exc}") from None
     out_dir = Path(HydraConfig.get().runtime.output_dir)
-    slices = cfg.plot.slices
-    try:
-        written = plot_rule_system(
-            system,
-            out_dir,
-            resolution=int(cfg.plot.resolution),
-            dpi=int(cfg.plot.dpi),
-            slices=[tuple(s) for s in slices] if slices is not None else None,
-            fixed={k: float(v) for k, v in to_plain(cfg.plot.fixed).items()},
-        )
-    except ValueError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    written = plot_rule_system(
+        system,
+        out_dir,
+        resolution=c.plot.resolution,
+        dpi=c.plot.dpi,
+        slices=list(c.plot.slices) if c.plot.slices is not None else None,
+        fixed=dict(c.plot.fixed),
+    )
     pngs = [p for p in written if p.suffix == ".png"]
     print(f"{system.source}: {len(system.sets)} sets, {system.n_rules} rules")
     print(f"wrote {len(pngs)} PNG and {len(written) - len(pngs)} CSV files to {out_dir}")

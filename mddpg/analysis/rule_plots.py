@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import matplotlib
 
@@ -19,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mddpg.fuzzy import RuleSystem  # noqa: E402
-from mddpg.fuzzy.errors import did_you_mean  # noqa: E402
+from mddpg.schema import did_you_mean  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -112,6 +113,40 @@ def _universe(system: RuleSystem, name: str) -> tuple[float, float]:
     return system.variables[name].universe
 
 
+def term_ticks(system: RuleSystem, name: str) -> tuple[list[float], list[str]]:
+    """Tick positions and labels for a variable's axis: each term's name at its peak (the
+    middle of the interval where it is largest, inside the universe), e.g. ``VB`` at 0."""
+    var = system.variables[name]
+    lo, hi = var.universe
+    positions, labels = [], []
+    for term_name, term in var.terms.items():
+        positions.append(_peak(term, lo, hi))
+        labels.append(term_name)
+    return positions, labels
+
+
+def _peak(term: object, lo: float, hi: float) -> float:
+    """The middle of the part of ``[lo, hi]`` where ``term`` is largest."""
+    plateau = getattr(term, "peak", None)
+    if isinstance(plateau, tuple) and len(plateau) == 2:
+        a, b = (min(max(float(v), lo), hi) for v in plateau)
+        return (a + b) / 2
+    xs = np.linspace(lo, hi, 4001)  # any other shape: the top of a fine sampling
+    mu = np.asarray(term(xs), dtype=float)  # type: ignore[operator]
+    top = xs[mu >= mu.max() - 1e-9]
+    return float((top.min() + top.max()) / 2)
+
+
+def _set_term_ticks(ax: Any, system: RuleSystem, x_name: str, y_name: str, values: bool) -> None:
+    """Term names at their peaks on the x and y axes of ``ax`` (2-D or 3-D); with ``values``
+    the peak's value follows the name (``VB (0)``)."""
+    for name, set_ticks in ((x_name, ax.set_xticks), (y_name, ax.set_yticks)):
+        positions, labels = term_ticks(system, name)
+        if values:
+            labels = [f"{t} ({p:g})" for t, p in zip(labels, positions, strict=True)]
+        set_ticks(positions, labels)
+
+
 def _label(system: RuleSystem, name: str) -> str:
     unit = system.unit(name)
     return f"{name} [{unit}]" if unit not in ("-", "") else name
@@ -145,11 +180,10 @@ def plot_surface(system: RuleSystem, surface: Surface, title: str) -> plt.Figure
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     gx, gy = np.meshgrid(surface.xs, surface.ys)
     ax3.plot_surface(gx, gy, surface.z, cmap="viridis", linewidth=0, antialiased=True)
-    ax3.set(
-        xlabel=_label(system, surface.x_name),
-        ylabel=_label(system, surface.y_name),
-        zlabel=surface.output,
-    )
+    ax3.set_xlabel(_label(system, surface.x_name), labelpad=8)
+    ax3.set_ylabel(_label(system, surface.y_name), labelpad=8)
+    ax3.set_zlabel(surface.output, labelpad=8)
+    _set_term_ticks(ax3, system, surface.x_name, surface.y_name, values=False)
     ax2 = fig.add_subplot(1, 2, 2)
     image = ax2.imshow(
         surface.z,
@@ -159,6 +193,8 @@ def plot_surface(system: RuleSystem, surface: Surface, title: str) -> plt.Figure
         cmap="viridis",
     )
     ax2.set(xlabel=_label(system, surface.x_name), ylabel=_label(system, surface.y_name))
+    _set_term_ticks(ax2, system, surface.x_name, surface.y_name, values=True)
+    ax2.grid(color="white", alpha=0.35, lw=0.6)  # the term peaks: the cells of the rule grid
     fig.colorbar(image, ax=ax2, label=surface.output)
     held = ", ".join(f"{k}={v:g}" for k, v in surface.fixed.items())
     fig.suptitle(title + (f"  ({held})" if held else ""), fontsize=10)

@@ -9,10 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mddpg.analysis.plot_rules import plot_rule_system
-from mddpg.analysis.rule_plots import plot_surface, surface_grid, upstream_inputs
+from mddpg.analysis.plot_rules import (
+    PlotOptions,
+    PlotRulesAppSchema,
+    check_plot_options,
+    plot_rule_system,
+)
+from mddpg.analysis.rule_plots import plot_surface, surface_grid, term_ticks, upstream_inputs
 from mddpg.config import REPO_ROOT
 from mddpg.fuzzy import load_rule_system
+from mddpg.schema import ConfigError, validate
 
 PAPER = REPO_ROOT / "rules" / "reward" / "paper.yaml"
 
@@ -59,6 +65,48 @@ def test_heat_map_draws_grid_with_origin_lower() -> None:
     x0, x1, y0, y1 = image.get_extent()
     assert (x0, x1, y0, y1) == (0.0, 10.0, 0.0, 1.0)  # x across, y up
     assert fig.axes[1].get_xlabel() == "x [mm]" and fig.axes[1].get_ylabel() == "y [N]"
+
+
+def tick_texts(axis: object) -> list[str]:
+    return [t.get_text() for t in axis.get_ticklabels()]  # type: ignore[attr-defined]
+
+
+def test_surfaces_label_their_axes_with_the_term_names() -> None:
+    system = load_rule_system(PAPER)
+    surface = surface_grid(system, "dz", "depth", output="translation_depth", resolution=9)
+    fig = plot_surface(system, surface, "t")
+    ax3, heat = fig.axes[0], fig.axes[1]
+    depth_peaks, depth_terms = term_ticks(system, "depth")
+    assert depth_terms == ["VB", "B", "N", "G", "VG"]
+    assert depth_peaks == [0.0, 10.0, 20.0, 30.0, 40.0]
+    # heat map: the name and the value of each peak; 3-D: the names (x = dz, y = depth)
+    assert tick_texts(heat.yaxis) == ["VB (0)", "B (10)", "N (20)", "G (30)", "VG (40)"]
+    np.testing.assert_allclose(heat.get_yticks(), depth_peaks)
+    dz_peaks, dz_terms = term_ticks(system, "dz")
+    assert tick_texts(heat.xaxis) == [
+        f"{t} ({p:g})" for t, p in zip(dz_terms, dz_peaks, strict=True)
+    ]
+    assert tick_texts(ax3.xaxis) == dz_terms and tick_texts(ax3.yaxis) == depth_terms
+    np.testing.assert_allclose(ax3.get_xticks(), dz_peaks)
+    # a set over set outputs: the intermediate variables' terms
+    surface = surface_grid(system, "translation_depth", "force_moment", output="reward")
+    fig = plot_surface(system, surface, "t")
+    assert tick_texts(fig.axes[0].xaxis) == term_ticks(system, "translation_depth")[1]
+    assert tick_texts(fig.axes[1].yaxis)[0].startswith("VB (")
+
+
+def test_term_ticks_of_shoulders_and_curves() -> None:
+    table = asymmetric_table()
+    table["variables"]["x"]["terms"] = {
+        "lo": {"trapezoid": [-5, -5, 2, 4]},  # 1 on [-5, 2]: only [0, 2] is in the universe
+        "mid": {"gauss": [6, 1]},
+        "hi": [4, 10, 10],
+    }
+    table["sets"]["out"]["grid"]["values"] = [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]
+    system = load_rule_system(table)
+    peaks, names = term_ticks(system, "x")
+    assert names == ["lo", "mid", "hi"]
+    assert peaks == pytest.approx([1.0, 6.0, 10.0], abs=1e-2)
 
 
 def test_set_surface_matches_the_set_alone() -> None:
@@ -125,6 +173,35 @@ def test_plot_command_writes_into_the_run_folder(tmp_path: Path) -> None:
     assert "75 rules" in result.stdout
 
 
+def test_plot_options_name_the_wrong_key() -> None:
+    system = load_rule_system(PAPER)
+    src = "conf/plot_rules.yaml"
+
+    def options(**plot: object) -> PlotOptions:
+        raw = {"resolution": 81, "dpi": 110, "slices": None, "fixed": {}, **plot}
+        return validate(PlotRulesAppSchema, {"rules": {}, "plot": raw}, src).plot
+
+    with pytest.raises(ConfigError) as err:
+        check_plot_options(system, options(fixed={"dzz": 1.0}), src)
+    assert str(err.value) == (
+        f"{src}: plot.fixed.dzz: not a crisp input of {system.source}; "
+        "allowed: depth, dz, force, moment (did you mean 'dz'?)"
+    )
+    with pytest.raises(ConfigError, match=r"plot\.slices\[1\]\[1\]: found 'frce'.*'force'"):
+        check_plot_options(system, options(slices=[["depth", "dz"], ["depth", "frce"]]), src)
+    with pytest.raises(ConfigError, match=r"plot\.slices\[0\]: found \[dz, dz\]"):
+        check_plot_options(system, options(slices=[["dz", "dz"]]), src)
+    with pytest.raises(
+        ConfigError, match="plot.resolution: found the number 1; allowed: a number >= 2"
+    ):
+        options(resolution=1)
+    with pytest.raises(ConfigError, match="plot.fixed.dz: found the number nan"):
+        options(fixed={"dz": float("nan")})
+    with pytest.raises(ConfigError, match="plot.dpii: unknown key.*did you mean 'dpi'"):
+        options(dpii=3)
+    check_plot_options(system, options(slices=[["dz", "force"]], fixed={"moment": 1.0}), src)
+
+
 def test_plot_command_reports_a_bad_override_in_one_line(tmp_path: Path) -> None:
     result = subprocess.run(
         [
@@ -145,24 +222,27 @@ def test_plot_command_reports_a_bad_override_in_one_line(tmp_path: Path) -> None
     assert "Traceback" not in result.stderr
 
 
-def test_eval_command_prints_every_set(tmp_path: Path) -> None:
+def test_plot_command_names_a_wrong_slice(tmp_path: Path) -> None:
     result = subprocess.run(
         [
             sys.executable,
             "-m",
-            "mddpg.analysis.eval_rules",
-            "at={depth: [0, 40], dz: 1, force: 30, moment: 1}",
+            "mddpg.analysis.plot_rules",
+            f"hydra.run.dir={tmp_path}",
+            "plot.slices=[[depth,frce]]",
         ],
         capture_output=True,
         text=True,
         cwd=tmp_path,
         timeout=120,
     )
-    assert result.returncode == 0, result.stderr
-    lines = result.stdout.strip().splitlines()
-    assert "translation_depth" in lines[1] and "reward" in lines[1]
-    assert len(lines) == 4
-    system = load_rule_system(PAPER)
-    expected = float(system.evaluate({"depth": 40.0, "dz": 1.0, "force": 30.0, "moment": 1.0}))
-    assert float(lines[3].split()[-1]) == pytest.approx(expected, rel=1e-5)
-    assert list(tmp_path.iterdir()) == []  # nothing written
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith(
+        "error: conf/plot_rules.yaml with overrides plot.slices=[[depth,frce]]: "
+        "plot.slices[0][1]: found 'frce', not a crisp input of "
+    )
+    assert line.endswith(
+        "rules/reward/paper.yaml; allowed: depth, dz, force, moment (did you mean 'force'?)"
+    )
+    assert not list(tmp_path.glob("*.png"))
