@@ -177,9 +177,16 @@ def hydra_app(
 
         register_resolvers()
         register_run_resolvers()
+        @functools.wraps(task)
+        def checked_task(cfg: Any) -> Any:
+            try:
+                return task(cfg)
+            except ConfigError as exc:  # exit here: Hydra would add a line of its own
+                raise SystemExit(f"error: {exc}") from None
+
         hydra_main = hydra.main(
             version_base="1.3", config_path=str(CONF_DIR), config_name=config_name
-        )(task)
+        )(checked_task)
 
         @functools.wraps(task)
         def main() -> Any:

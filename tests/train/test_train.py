@@ -12,16 +12,13 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from mddpg.cli import register_run_resolvers
 from mddpg.config import CONF_DIR, register_resolvers, to_plain
-from mddpg.train import (
-    CHECKPOINT,
-    METRIC_COLUMNS,
-    TrainConfigError,
-    episode_seed,
-    load_checkpoint,
-    resumed_config,
-    train,
-)
+from mddpg.runs.compose import check_config
+from mddpg.runs.files import CHECKPOINT, ResumeError, load_checkpoint, resumed_config
+from mddpg.runs.loop import METRIC_COLUMNS, episode_seed
+from mddpg.schema import ConfigError
+from mddpg.train import train
 
 TINY = [
     "train.episodes=20",
@@ -37,6 +34,7 @@ TINY = [
 
 def composed(overrides: list[str]) -> dict:
     register_resolvers()
+    register_run_resolvers()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         return to_plain(compose(config_name="train", overrides=overrides))
 
@@ -124,7 +122,7 @@ def test_resume_equals_one_long_run(tmp_path: Path) -> None:
 def test_resume_refuses_other_settings() -> None:
     saved = composed([*TINY, "agent.tau=0.01"])
     now = composed([*TINY, "train.episodes=40"])
-    with pytest.raises(TrainConfigError, match=r"resume: agent.tau, task cannot change"):
+    with pytest.raises(ResumeError, match=r"resume: agent.tau: cannot change"):
         resumed_config(saved, now, ["resume", "agent.tau", "task", "train.episodes"])
     # the original overrides need not be repeated: the run keeps its own settings
     merged = resumed_config(saved, now, ["resume", "train.episodes"])
@@ -132,65 +130,84 @@ def test_resume_refuses_other_settings() -> None:
     assert merged["agent"] == saved["agent"] and merged["train"]["updates"] == 5
 
 
+def run_cli(args: list[str], cwd: Path, module: str = "mddpg.train"):
+    return subprocess.run(
+        [sys.executable, "-m", module, *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
+
+
 def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> None:
+    """``resume=<run>`` alone continues with the run's own episodes (not the default 1000),
+    checkpoint_every and logging settings, in the run's own folder (no new folder under
+    outputs/), with the wall-time clock continued and the run's .hydra/ kept."""
     run = tmp_path / "run"
-    first = subprocess.run(
-        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={run}", *TINY, "train.episodes=6"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=300,
-    )
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=6"], tmp_path)
     assert first.returncode == 0, first.stderr[-2000:]
-    again = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mddpg.train",
-            f"hydra.run.dir={tmp_path / 'again'}",
-            f"resume={run}",
-            "train.episodes=8",
-            "train.progress=false",
-            "eval.episodes=1",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=300,
-    )
+    config_before = (run / ".hydra" / "config.yaml").read_text()
+    wall_before = float(read_metrics(run / "metrics.csv")[-1]["wall_time"])
+    # as if the run had been cut short: resume continues from the checkpoint at episode 6
+    again = run_cli([f"resume={run}", "train.episodes=8"], tmp_path)
     assert again.returncode == 0, again.stderr[-2000:]
     assert f"resuming {run} at episode 6" in again.stdout
     rows = read_metrics(run / "metrics.csv")
     assert [int(r["episode"]) for r in rows] == list(range(8))
-    assert load_checkpoint(run / CHECKPOINT)["config"]["train"]["updates_every"] == 5
-    refused = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mddpg.train",
-            f"hydra.run.dir={tmp_path / 'no'}",
-            f"resume={run}",
-            "agent.tau=0.5",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=300,
-    )
-    assert refused.returncode != 0 and "agent.tau cannot change" in refused.stderr
+    assert float(rows[6]["wall_time"]) >= wall_before
+    state = load_checkpoint(run / CHECKPOINT)
+    assert state["config"]["train"]["updates_every"] == 5
+    assert state["config"]["train"]["checkpoint_every"] == 10  # the run's own, kept
+    assert state["config"]["train"]["progress"] is False
+    assert state["config"]["eval"]["episodes"] == 2
+    assert not (tmp_path / "outputs").exists()  # no log-only run folder
+    assert (run / ".hydra" / "config.yaml").read_text() == config_before
+    assert list((run / ".hydra").glob("resume_*/overrides.yaml"))
+    # resume alone: the run's train.episodes (8), nothing more to train
+    alone = run_cli([f"resume={run}"], tmp_path)
+    assert alone.returncode == 0, alone.stderr[-2000:]
+    assert len(read_metrics(run / "metrics.csv")) == 8
+    refused = run_cli([f"resume={run}", "agent.tau=0.5"], tmp_path)
+    assert refused.returncode == 1
+    assert "resume: agent.tau: cannot change" in refused.stderr
+    assert "Traceback" not in refused.stderr
+    missing = run_cli([f"resume={tmp_path / 'nope'}"], tmp_path)
+    assert missing.returncode == 1 and "no checkpoint.pt there (no such folder)" in missing.stderr
+    assert not (tmp_path / "nope").exists()
 
 
-def test_bad_values_get_one_clear_error(tmp_path: Path) -> None:
-    result = subprocess.run(
-        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={tmp_path}", "train.episodes=0"],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        timeout=300,
-    )
-    assert result.returncode != 0
-    assert "train.episodes: expected a whole number >= 1, found 0" in result.stderr
+def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=10"], tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    lines = (run / "metrics.csv").read_text().splitlines()
+    (run / "metrics.csv").write_text("\n".join([lines[0], *lines[6:]]) + "\n")  # rows 0-4 lost
+    again = run_cli([f"resume={run}", "train.episodes=12"], tmp_path)
+    assert again.returncode == 1
+    assert "episodes 0-4 are missing" in again.stderr and "Traceback" not in again.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["train.episodes=0"], "train.episodes: found the number 0; allowed: a number >= 1"),
+        (["task=dual_pegg"], "task=dual_pegg: no such option; allowed: dual_peg,"),
+        (["task=dual_pegg"], "(did you mean 'dual_peg'?)"),
+        (["rules/reward@reward_rules=nope"], "rules/reward=nope: no such option; allowed: "),
+        (["train.episode=10"], "train.episode: unknown key; allowed: episodes,"),
+        (["+train.episode=10"], "train.episode: unknown key; allowed: episodes, updates_every"),
+        (["+train.episode=10"], "(did you mean 'episodes'?)"),
+        (["train.episodes=[1,"], "override 'train.episodes=[1,' does not parse"),
+        (["agent.tau=nan"], "agent.tau: found the number nan; allowed: a finite number"),
+        (["controller.step_limit.translation=nan"], "step_limit.translation"),
+        (["~controller.kp"], "kp: missing key"),
+    ],
+)
+def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message: str) -> None:
+    result = run_cli([f"hydra.run.dir={tmp_path}/run", *args], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert message in result.stderr
     assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert result.stdout == ""  # nothing printed before the check
+    assert not (tmp_path / "run" / "metrics.csv").exists()
 
 
 def test_episode_seeds_do_not_depend_on_the_split() -> None:
@@ -212,24 +229,23 @@ def test_experiments_compose() -> None:
 
 
 @pytest.mark.parametrize(
-    "override,message",
+    ("override", "message"),
     [
-        ("agent.batch_norm=no", "agent.batch_norm: expected true or false, found 'no'"),
-        ("train.progress=maybe", "train.progress: expected true or false"),
-        ("agent.batch_size=100000", "agent.replay_size=10000 can never hold the 100000"),
-        ("train.warmup=20000", "can never hold the 20000 transitions"),
-        ("agent.critic_l2=-1", "agent.critic_l2: expected a number >= 0, found -1"),
-        ("agent.critic_l2=abc", "agent.critic_l2: expected a number >= 0, found 'abc'"),
-        ("agent.critic_hidden=[0]", "agent.critic_hidden: expected a list of layer widths >= 1"),
-        ("agent.critic_state_width=0", "agent.critic_state_width: expected a whole number >= 1"),
-        ("seed=abc", "seed: expected a whole number, found 'abc'"),
-        ("eval.start=robust", "eval.start: expected random or robustness, found 'robust'"),
-        ("agent.tau=2", "agent.tau: expected a number in (0, 1], found 2"),
+        ("agent.batch_norm=no", "agent.batch_norm: found the text 'no'; allowed: true or false"),
+        ("train.progress=maybe", "train.progress: found the text 'maybe'; allowed: true or false"),
+        ("agent.batch_size=100000", "agent.replay_size: found 10000; allowed: at least the 100000"),
+        ("train.warmup=20000", "at least the 20000 transitions"),
+        ("agent.critic_l2=-1", "agent.critic_l2: found the number -1; allowed: a number >= 0"),
+        ("agent.critic_l2=abc", "agent.critic_l2: found the text 'abc'; allowed: a number"),
+        ("agent.critic_hidden=[0]", "agent.critic_hidden[0]: found 0; allowed: a layer width"),
+        ("agent.critic_state_width=0", "agent.critic_state_width: found the number 0"),
+        ("seed=abc", "seed: found the text 'abc'; allowed: a whole number"),
+        ("eval.start=robust", "eval.start: found the text 'robust'; allowed: random | robustness"),
+        ("agent.tau=2", "agent.tau: found the number 2; allowed: a number <= 1"),
+        ("exploration.kind=feedbak", "kind: found 'feedbak'; allowed: none | ou"),
     ],
 )
 def test_check_config_names_the_key(override: str, message: str) -> None:
-    from mddpg.train import check_config
-
-    with pytest.raises(TrainConfigError) as info:
+    with pytest.raises(ConfigError) as info:
         check_config(composed([override]))
     assert message in str(info.value)
