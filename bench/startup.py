@@ -37,10 +37,19 @@ def phases(out: Path) -> dict[str, list[str]]:
         "import": [sys.executable, "-c", "import mddpg"],
         "import_train": [sys.executable, "-c", "import mddpg.train"],
         "compose": [*train, "--cfg", "job"],
-        "train_1ep": [*train, "train.episodes=1", "eval.episodes=1", *common,
-                      f"hydra.run.dir={out}/a_${{now:%H%M%S%f}}"],  # fmt: skip
-        "train_1ep_eval50": [*train, "train.episodes=1", *common,
-                             f"hydra.run.dir={out}/b_${{now:%H%M%S%f}}"],  # fmt: skip
+        "train_1ep": [
+            *train,
+            "train.episodes=1",
+            "eval.episodes=1",
+            *common,
+            f"hydra.run.dir={out}/a_${{now:%H%M%S%f}}",
+        ],  # fmt: skip
+        "train_1ep_eval50": [
+            *train,
+            "train.episodes=1",
+            *common,
+            f"hydra.run.dir={out}/b_${{now:%H%M%S%f}}",
+        ],  # fmt: skip
     }
 
 
@@ -82,7 +91,11 @@ def main() -> None:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                             str(sources[args.against])], capture_output=True)  # fmt: skip
     labels = list(results)
-    print(f"{'phase':18}" + "".join(f"{lab:>14}" for lab in labels) + ("   ratio" if len(labels) == 2 else ""))
+    print(
+        f"{'phase':18}"
+        + "".join(f"{lab:>14}" for lab in labels)
+        + ("   ratio" if len(labels) == 2 else "")
+    )
     for name in results[labels[0]]:
         vals = [results[lab][name] for lab in labels]
         ratio = f"   {vals[0] / vals[1]:.2f}" if len(vals) == 2 else ""

@@ -39,9 +39,17 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         missing = str(exc.missing_cfg_file)
         group, _, name = missing.rpartition("/")
         options = [str(o) for o in (exc.options or [])]
+        if not options and group:
+            from mddpg.resources import list_names
+
+            options = list_names(group)
         if group and options:
+            import sys
+
+            given = [a for a in sys.argv[1:] if "=" in a and a.endswith(f"{name}")]
             return (
-                f"{group}={name}: no such option; allowed: {', '.join(options)}"
+                f"{given[0] if given else f'{group}={name}'}: no such option; allowed: "
+                f"{', '.join(options)}"
                 f"{did_you_mean(name, options)}"
             )
         return f"{missing}: no such config; {_first_line(str(exc))}"
@@ -58,9 +66,7 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         allowed = _schema_keys(schema, key)
         if "not in struct" in str(cause) or "Could not override" in str(exc):
             tail = (
-                f"; allowed: {', '.join(allowed)}{did_you_mean(last, allowed)}"
-                if allowed
-                else ""
+                f"; allowed: {', '.join(allowed)}{did_you_mean(last, allowed)}" if allowed else ""
             )
             return f"{key}: unknown key{tail}"
         return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
@@ -101,7 +107,7 @@ def _first_line(text: str) -> str:
 
 
 def _resume_dir(resume: Any, default: str) -> str:
-    """``hydra.run.dir``: the resumed run's folder (checked to hold a checkpoint), or ``default``."""
+    """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint), or ``default``."""
     if not resume:
         return default
     from pathlib import Path
@@ -177,6 +183,7 @@ def hydra_app(
 
         register_resolvers()
         register_run_resolvers()
+
         @functools.wraps(task)
         def checked_task(cfg: Any) -> Any:
             try:

@@ -13,13 +13,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Literal
 
-import hydra
 import numpy as np
 from omegaconf import DictConfig
 from pydantic import model_validator
 
 from mddpg.analysis.app import app_source, check_names
-from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
+from mddpg.cli import hydra_app
+from mddpg.config import group_source, to_plain
 from mddpg.fuzzy import RuleSystem, load_rule_system
 from mddpg.schema import ConfigError, Invalid, Schema, describe, is_finite_number, validate
 
@@ -115,10 +115,7 @@ def format_evaluation(
     return "\n".join(lines)
 
 
-register_resolvers()
-
-
-@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="eval_rules")
+@hydra_app("eval_rules", schema=EvalRulesAppSchema)
 def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-eval-rules``."""
     try:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import hydra
 import numpy as np
 import pydantic
 from omegaconf import DictConfig
@@ -29,7 +28,8 @@ from mddpg.analysis.curves import (
     run_title,
     short_labels,
 )
-from mddpg.config import CONF_DIR, register_resolvers, to_plain
+from mddpg.cli import hydra_app
+from mddpg.config import to_plain
 from mddpg.schema import Bool, ConfigError, Int, Invalid, Schema, validate
 
 FINAL_KEYS = ("steps", "return", "success")
@@ -81,10 +81,7 @@ def legend_labels(overrides: dict[str, list[str]]) -> tuple[list[str], list[str]
     return labels, shared
 
 
-register_resolvers()
-
-
-@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="plot_curves")
+@hydra_app("plot_curves", schema=PlotCurvesAppSchema)
 def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-curves``."""
     from hydra.core.hydra_config import HydraConfig

@@ -17,14 +17,14 @@ import csv
 from pathlib import Path
 from typing import Any, Literal
 
-import hydra
 import pydantic
 from omegaconf import DictConfig
 from pydantic import model_validator
 
 from mddpg.analysis.app import app_source, command_overrides, override_key
 from mddpg.analysis.traces import plot_traces
-from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
+from mddpg.cli import hydra_app
+from mddpg.config import group_source, to_plain
 from mddpg.schema import ConfigError, Int, Invalid, Num, Schema, describe, validate
 
 RUN_OWN_KEYS = ("task", "controller")
@@ -113,10 +113,7 @@ def _run_policies(run: Path) -> tuple[Any, dict[str, Any], str]:
     return parts.env, {"mddpg": trained, "p_controller": zero_policy}, run.name
 
 
-register_resolvers()
-
-
-@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="plot_episode")
+@hydra_app("plot_episode", schema=PlotEpisodeAppSchema)
 def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-episode``."""
     from hydra.core.hydra_config import HydraConfig

@@ -10,7 +10,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import hydra
 import matplotlib.pyplot as plt
 import numpy as np
 import pydantic
@@ -24,7 +23,8 @@ from mddpg.analysis.rule_plots import (
     plot_surface,
     surface_grid,
 )
-from mddpg.config import CONF_DIR, group_source, register_resolvers, to_plain
+from mddpg.cli import hydra_app
+from mddpg.config import group_source, to_plain
 from mddpg.fuzzy import RuleSystem, load_rule_system
 from mddpg.schema import ConfigError, Int, Num, Schema, allowed_list, did_you_mean, validate
 
@@ -120,10 +120,7 @@ def plot_rule_system(
     return written
 
 
-register_resolvers()
-
-
-@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="plot_rules")
+@hydra_app("plot_rules", schema=PlotRulesAppSchema)
 def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-rules``."""
     from hydra.core.hydra_config import HydraConfig

@@ -183,7 +183,7 @@ def train_loop(
             )
             progress.update(1)
         done = ep + 1
-        if on_checkpoint is not None and done % schedule.checkpoint_every == 0:
-            if done < schedule.episodes:
-                on_checkpoint(done, time.perf_counter() - began)
+        final = done == schedule.episodes
+        if on_checkpoint is not None and done % schedule.checkpoint_every == 0 and not final:
+            on_checkpoint(done, time.perf_counter() - began)
     return time.perf_counter() - began

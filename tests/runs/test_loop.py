@@ -15,6 +15,7 @@ import pytest
 
 from mddpg.runs.compose import build
 from mddpg.runs.loop import Schedule, episode_seed, run_episode, train_loop, update_round
+
 from .conftest import TINY, composed
 
 
@@ -34,8 +35,14 @@ class SpyEnv:
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
         self.steps.append(
-            {"action": np.array(action), "obs": obs.copy(), "r": float(r), "term": term,
-             "trunc": trunc, "info": dict(info)}  # fmt: skip
+            {
+                "action": np.array(action),
+                "obs": obs.copy(),
+                "r": float(r),
+                "term": term,
+                "trunc": trunc,
+                "info": dict(info),
+            }  # fmt: skip
         )
         return obs, r, term, trunc, info
 
