@@ -26,13 +26,12 @@ given, which is refused here (the episode length is the task's ``episode.k_max``
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 if TYPE_CHECKING:  # the simulator is imported on first use: `import mddpg` stays light
     import numpy as np
 
-    from mddpg.envs import ActionMap, RewardFn, StepData, TaskConfig
+    from mddpg.envs import RewardFn, StepData, TaskConfig
     from mddpg.envs.gym_env import PegInHoleEnv, PegInHoleVectorEnv
 
 ENV_ID = "mddpg/PegInHole-v0"

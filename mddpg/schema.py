@@ -6,7 +6,8 @@ inf (always refused) and ranges (``Field(gt=0)``) are declared on the fields; cr
 live in one ``model_validator`` per model and raise :class:`Invalid` naming the key. A mistake
 becomes one :class:`ConfigError` line::
 
-    conf/task/my_task.yaml: contact.frictoin: unknown key; allowed: friction, stiffness (did you mean 'friction'?)
+    conf/task/my_task.yaml: contact.frictoin: unknown key; allowed: friction, stiffness
+    (did you mean 'friction'?)
 
 This module is the bottom of the package: it imports nothing of the project, so every room
 (the fuzzy engine included) may use it.
@@ -182,7 +183,8 @@ def _message(model: type[BaseModel], err: Mapping[str, Any]) -> tuple[list[int |
         extra = [p for p in inner.key.split(".") if p] if inner.key else []
         return loc + extra, inner.message
     if kind == "literal_error":
-        options = [o.strip().strip("'") for o in ctx.get("expected", "").replace(" or ", ", ").split(",")]
+        expected = ctx.get("expected", "").replace(" or ", ", ")
+        options = [o.strip().strip("'") for o in expected.split(",")]
         return loc, (
             f"found {describe(value)}; allowed: {' | '.join(options)}"
             + (did_you_mean(value, options) if isinstance(value, str) else "")
@@ -273,4 +275,3 @@ def read_yaml(path: str | Path, label: str | None = None) -> Any:
 def is_finite_number(value: object) -> bool:
     """True for an int or float that is neither NaN nor infinite (booleans are not numbers)."""
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
