@@ -3,11 +3,14 @@
 Prints, from one process:
 
 * ms per :meth:`DDPG.update` (batch 64, replay sampling excluded) for the hand-written passes
-  (``update``) and the autograd reference (``update_reference``) on the same batches, their ratio,
-  and the largest difference between the two agents' parameters afterwards;
+  with torch's internal kernels (``update``, the default on tested torch releases), with their
+  public stand-ins (:data:`mddpg.agent.kernels.PUBLIC`, the fallback) and the autograd reference
+  (``update_reference``) on the same batches, the ratios, and the largest difference between the
+  internal and the autograd agents' parameters afterwards;
 * ms per replay sample of 64;
 * us per single-state action, torch module (``act_reference``) vs folded numpy (``act``);
-* us per exploratory step (``Explorer.act`` + ``after_step``, kind ``feedback``);
+* us per exploratory step (``Explorer.act`` + ``after_step``, kind ``feedback``, acting through
+  the numpy snapshot as training does);
 * the agent's share of a default run (5000 updates, ~17.5k exploratory steps).
 
 Timings are the median of ``--rounds`` interleaved blocks, so background load hits both
@@ -25,6 +28,8 @@ import torch
 import yaml
 
 from mddpg.agent.ddpg import DDPG, DDPGConfig
+from mddpg.agent.kernels import PUBLIC
+from mddpg.agent.networks import folded_policy
 from mddpg.agent.replay import ReplayBuffer
 from mddpg.exploration import StepFeedback, make_exploration
 
@@ -48,6 +53,7 @@ def main() -> None:
     args = parser.parse_args()
 
     manual = DDPG(DDPGConfig(num_threads=args.threads))
+    public = DDPG(DDPGConfig(num_threads=args.threads), kernels=PUBLIC)
     reference = DDPG(DDPGConfig(num_threads=args.threads))
     rng = np.random.default_rng(0)
     buf = ReplayBuffer(capacity=10_000)
@@ -63,13 +69,16 @@ def main() -> None:
     batches = [buf.sample(64, rng) for _ in range(per_round)]
     for bt in batches[:50]:  # warm-up
         manual.update(bt)
+        public.update(bt)
         reference.update_reference(bt)
-    t_manual, t_ref, t_sample = [], [], []
+    t_manual, t_public, t_ref, t_sample = [], [], [], []
     for _ in range(args.rounds):
         t_manual.append(_per_call(manual.update, batches))
+        t_public.append(_per_call(public.update, batches))
         t_ref.append(_per_call(reference.update_reference, batches))
         t_sample.append(_per_call(lambda _: buf.sample(64, rng), batches))
     ms_manual, ms_ref = np.median(t_manual) * 1e3, np.median(t_ref) * 1e3
+    ms_public = np.median(t_public) * 1e3
     ms_sample = np.median(t_sample) * 1e3
     diff = max(
         (p - q).abs().max().item()
@@ -98,6 +107,7 @@ def main() -> None:
         action_bound=manual.cfg.net.action_bound,
         gamma=manual.cfg.gamma,
         rng=np.random.default_rng(1),
+        snapshot=folded_policy,
     )
     a_e = np.array([0.01, -0.02, -1.0, 0.0, 0.01, 0.0])
 
@@ -109,9 +119,11 @@ def main() -> None:
 
     run_s = 5000 * (ms_manual + ms_sample) / 1e3 + args.steps * us_explore / 1e6
     run_ref_s = 5000 * (ms_ref + ms_sample) / 1e3 + args.steps * us_explore / 1e6
-    print(f"threads={args.threads} torch={torch.__version__}")
+    print(f"threads={args.threads} torch={torch.__version__} kernels={manual.kernels.name}")
     print(f"update, manual passes (batch 64):   {ms_manual:.3f} ms")
+    print(f"update, manual, public kernels:     {ms_public:.3f} ms")
     print(f"update, autograd reference:         {ms_ref:.3f} ms")
+    print(f"  ratio public / manual:            {ms_public / ms_manual:.2f}x")
     print(f"  ratio reference / manual:         {ms_ref / ms_manual:.2f}x")
     print(f"  max |param difference| after {len(batches) * args.rounds + 50} updates: {diff:.1e}")
     print(f"replay sample of 64:                {ms_sample:.3f} ms")

@@ -16,6 +16,9 @@ For one hidden block ``z = x W^T + b``, ``h = BN(z)``, ``a = relu(h)`` (batch of
 
 Train-mode forwards update the running statistics exactly as ``nn.BatchNorm1d`` does (same
 kernel: momentum, unbiased variance); the caller increments ``num_batches_tracked``.
+
+The kernels (ATen's, or public stand-ins with the same signatures) come from
+:mod:`mddpg.agent.kernels`, chosen once per pass.
 """
 
 from __future__ import annotations
@@ -24,11 +27,9 @@ import torch
 from torch import Tensor, nn
 
 from mddpg.agent.flat import FlatLayout, aliases
+from mddpg.agent.kernels import Kernels, default_kernels
 from mddpg.agent.networks import Actor, Critic
 
-_relu_backward = torch.ops.aten.threshold_backward.default
-_bn_backward = torch.ops.aten.native_batch_norm_backward.default
-_tanh_backward = torch.ops.aten.tanh_backward.default
 _GRAD_MASK = [True, True, True]
 _INPUT_MASK = [True, False, False]
 
@@ -57,7 +58,7 @@ class _Dense:
     ``load_state_dict`` (both in place) are seen without re-binding.
     """
 
-    def __init__(self, block: nn.Sequential, grad_for: _GradFor) -> None:
+    def __init__(self, block: nn.Sequential, grad_for: _GradFor, kernels: Kernels) -> None:
         lin = block[0]
         if not isinstance(lin, nn.Linear) or not isinstance(block[-1], nn.ReLU):
             raise TypeError(f"expected Linear -> [BatchNorm1d] -> ReLU, got {block}")
@@ -67,6 +68,9 @@ class _Dense:
         self.gw = grad_for(lin.weight)
         self.gb = grad_for(lin.bias)
         self.grads = {lin.weight: self.gw, lin.bias: self.gb}
+        self._bn_forward = kernels.batch_norm
+        self._bn_backward = kernels.batch_norm_backward
+        self._relu_backward = kernels.relu_backward
         bn = block[1] if len(block) == 3 else None
         self.bn = bn is not None
         if bn is not None:
@@ -88,14 +92,9 @@ class _Dense:
         if not self.bn:
             a = z.relu_()
             return a, (x, a, None, None, None)
-        if train:
-            h, mu, invstd = torch.native_batch_norm(
-                z, self.g, self.beta, self.mean, self.var, True, self.momentum, self.eps
-            )
-        else:
-            h, mu, invstd = torch.native_batch_norm(
-                z, self.g, self.beta, self.mean, self.var, False, self.momentum, self.eps
-            )
+        h, mu, invstd = self._bn_forward(
+            z, self.g, self.beta, self.mean, self.var, train, self.momentum, self.eps
+        )
         a = h.relu_()
         return a, (x, a, z, mu, invstd)
 
@@ -107,21 +106,28 @@ class _Dense:
         no parameter grads (the actor loss differentiates the critic only w.r.t. its input).
         """
         x, a, z, mu, invstd = cache
-        dz = _relu_backward(da, a, 0)
+        dz = self._relu_backward(da, a, 0)
         if self.bn:
             if train:
-                dz, dg, dbeta = _bn_backward(
+                dz, dg, dbeta = self._bn_backward(
                     dz, z, self.g, self.mean, self.var, mu, invstd, True, self.eps, _GRAD_MASK
                 )
                 self._bn_grads = (dg, dbeta)
             else:
-                dz = _bn_backward(
+                dz = self._bn_backward(
                     dz, z, self.g, self.mean, self.var, None, None, False, self.eps, _INPUT_MASK
                 )[0]
         if train:
             torch.mm(dz.t(), x, out=self.gw)
             torch.sum(dz, 0, out=self.gb)
         return torch.mm(dz, self.w) if need_dx else None
+
+
+def _copy_bn_grads(buffers: list[Tensor], blocks: list[_Dense]) -> None:
+    """Batch-norm parameter grads of a train-mode backward into their buffers."""
+    grads = [g for b in blocks if b.bn for g in b._bn_grads]
+    for buf, g in zip(buffers, grads, strict=True):
+        buf.copy_(g)
 
 
 def _grad_list(module: nn.Module, blocks: list[_Dense], out: nn.Linear, gw: Tensor, gb: Tensor):
@@ -132,12 +138,20 @@ def _grad_list(module: nn.Module, blocks: list[_Dense], out: nn.Linear, gw: Tens
 
 
 class ActorPass:
-    """pi(s) = b tanh(W_out a_L + b_out) of :class:`Actor`, forward and backward by hand."""
+    """pi(s) = b tanh(W_out a_L + b_out) of :class:`Actor`, forward and backward by hand.
 
-    def __init__(self, actor: Actor, grads: list[Tensor] | None = None) -> None:
+    ``kernels``: :data:`mddpg.agent.kernels.INTERNAL` or ``PUBLIC``; default
+    :func:`~mddpg.agent.kernels.default_kernels`.
+    """
+
+    def __init__(
+        self, actor: Actor, grads: list[Tensor] | None = None, kernels: Kernels | None = None
+    ) -> None:
+        kernels = kernels or default_kernels()
         self.params = list(actor.parameters())
         grad_for = _GradFor(self.params, grads)
-        self.blocks = [_Dense(blk, grad_for) for blk in actor.body]
+        self.blocks = [_Dense(blk, grad_for, kernels) for blk in actor.body]
+        self._tanh_backward = kernels.tanh_backward
         self.w_out = actor.out.weight.detach()
         self.wt_out = self.w_out.t()
         self.b_out = actor.out.bias.detach()
@@ -160,27 +174,28 @@ class ActorPass:
     def backward(self, dpi: Tensor, cache: tuple) -> None:
         """Write d loss / d theta into ``self.grads`` given ``dpi`` = d loss / d pi (train mode)."""
         h, t, caches = cache
-        du = _tanh_backward(dpi * self.bound, t)
+        du = self._tanh_backward(dpi * self.bound, t)
         torch.mm(du.t(), h, out=self.gw_out)
         torch.sum(du, 0, out=self.gb_out)
         da = torch.mm(du, self.w_out)
         for i in range(len(self.blocks) - 1, -1, -1):
             da = self.blocks[i].backward(da, caches[i], True, need_dx=i > 0)
-        if self._bn_grad_bufs:
-            torch._foreach_copy_(
-                self._bn_grad_bufs, [g for b in self.blocks if b.bn for g in b._bn_grads]
-            )
+        _copy_bn_grads(self._bn_grad_bufs, self.blocks)
 
 
 class CriticPass:
-    """Q(s, a) of :class:`Critic`, forward and backward by hand."""
+    """Q(s, a) of :class:`Critic`, forward and backward by hand (``kernels`` as for
+    :class:`ActorPass`)."""
 
-    def __init__(self, critic: Critic, grads: list[Tensor] | None = None) -> None:
+    def __init__(
+        self, critic: Critic, grads: list[Tensor] | None = None, kernels: Kernels | None = None
+    ) -> None:
+        kernels = kernels or default_kernels()
         self.params = list(critic.parameters())
         grad_for = _GradFor(self.params, grads)
-        self.state = _Dense(critic.state_branch, grad_for)
-        self.action = _Dense(critic.action_branch, grad_for)
-        self.body = [_Dense(blk, grad_for) for blk in critic.body]
+        self.state = _Dense(critic.state_branch, grad_for, kernels)
+        self.action = _Dense(critic.action_branch, grad_for, kernels)
+        self.body = [_Dense(blk, grad_for, kernels) for blk in critic.body]
         self.blocks = [self.state, self.action, *self.body]
         self.split = self.state.w.shape[0]
         self.w_out = critic.out.weight.detach()
@@ -213,10 +228,7 @@ class CriticPass:
         dh = self._body_backward(torch.mm(dq, self.w_out), caches, True)
         self.state.backward(dh[:, : self.split], caches[0], True, need_dx=False)
         self.action.backward(dh[:, self.split :], caches[1], True, need_dx=False)
-        if self._bn_grad_bufs:
-            torch._foreach_copy_(
-                self._bn_grad_bufs, [g for b in self.blocks if b.bn for g in b._bn_grads]
-            )
+        _copy_bn_grads(self._bn_grad_bufs, self.blocks)
 
     def action_grad(self, dq: float, cache: tuple) -> Tensor:
         """Eval mode: d loss / d action for d loss / d Q = ``dq`` in every row; (n, act_dim)."""
@@ -244,6 +256,9 @@ class FusedAdam:
     and each step is one kernel call per layout segment instead of one per parameter (the same
     numbers: see :mod:`mddpg.agent.flat`). Needs all step counts equal (they are, unless a state
     was edited); otherwise the per-tensor kernel call is used.
+
+    ``direct=False`` always steps through ``opt.step()`` (public API; the same kernel for a fused
+    optimiser, with its per-call bookkeeping).
     """
 
     def __init__(
@@ -253,6 +268,7 @@ class FusedAdam:
         layout: FlatLayout | None = None,
         flat_params: Tensor | None = None,
         flat_grads: Tensor | None = None,
+        direct: bool = True,
     ) -> None:
         self.opt = opt
         (group,) = opt.param_groups
@@ -262,7 +278,8 @@ class FusedAdam:
         for p, g in zip(self.params, grads, strict=True):
             p.grad = g
         self.fast = bool(
-            group.get("fused")
+            direct
+            and group.get("fused")
             and not group["amsgrad"]
             and not group["capturable"]
             and not group["differentiable"]
@@ -331,7 +348,9 @@ class FusedAdam:
 
     def step(self) -> None:
         if not self.fast:
-            self.opt.step()
+            # outside inference mode: the state the first step creates outlives the update
+            with torch.inference_mode(False):
+                self.opt.step()
             return
         g = self.group
         beta1, beta2 = g["betas"]

@@ -45,6 +45,7 @@ from mddpg.agent.flat import (
     flatten_parameters_,
     norm_buffer_slots,
 )
+from mddpg.agent.kernels import Kernels, default_kernels
 from mddpg.agent.networks import Actor, Critic, NetworkConfig, folded_policy
 from mddpg.agent.replay import Batch
 
@@ -81,17 +82,14 @@ class DDPGConfig:
     manual_gradients: bool = True
 
 
-_increment_version = getattr(torch.autograd.graph, "increment_version", None)
-if _increment_version is None:  # older torch
-    _increment_version = torch._C._increment_version
-
-
-def _adam(module: nn.Module, lr: float) -> torch.optim.Adam:
+def _adam(module: nn.Module, lr: float, fused: bool = True) -> torch.optim.Adam:
     """Adam with the fused CPU kernel where this torch has it (~20 % faster updates here)."""
-    try:
-        return torch.optim.Adam(module.parameters(), lr=lr, fused=True)
-    except (RuntimeError, TypeError, ValueError):  # older torch: no fused CPU Adam
-        return torch.optim.Adam(module.parameters(), lr=lr)
+    if fused:
+        try:
+            return torch.optim.Adam(module.parameters(), lr=lr, fused=True)
+        except (RuntimeError, TypeError, ValueError):  # older torch: no fused CPU Adam
+            pass
+    return torch.optim.Adam(module.parameters(), lr=lr)
 
 
 class DDPG:
@@ -100,10 +98,16 @@ class DDPG:
     Args:
         cfg: hyper-parameters.
         seed: seeds the network initialisation (torch's global RNG is left untouched).
+        kernels: the kernels of the hand-written update (:mod:`mddpg.agent.kernels`: torch's
+            internal ones or public stand-ins); default :func:`~mddpg.agent.kernels.
+            default_kernels`. Does not change the checkpoint format.
     """
 
-    def __init__(self, cfg: DDPGConfig | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, cfg: DDPGConfig | None = None, seed: int = 0, kernels: Kernels | None = None
+    ) -> None:
         self.cfg = cfg = cfg or DDPGConfig()
+        self.kernels = kernels = kernels or default_kernels()
         if cfg.num_threads is not None:
             torch.set_num_threads(cfg.num_threads)
         with torch.random.fork_rng(devices=[]):
@@ -115,31 +119,27 @@ class DDPG:
         for net in (self.actor, self.critic, self.actor_target, self.critic_target):
             net.eval()
         self._flatten()
-        self.actor_opt = _adam(self.actor, cfg.actor_lr)
-        self.critic_opt = _adam(self.critic, cfg.critic_lr)
-        # Flat lists for the soft update, built once.
-        self._online_params = [*self.actor.parameters(), *self.critic.parameters()]
-        self._target_params = [*self.actor_target.parameters(), *self.critic_target.parameters()]
+        self.actor_opt = _adam(self.actor, cfg.actor_lr, kernels.fused_adam)
+        self.critic_opt = _adam(self.critic, cfg.critic_lr, kernels.fused_adam)
+        # For the autograd reference (update_reference).
         self._actor_params = list(self.actor.parameters())
         self._critic_weights = [m.weight for m in self.critic.modules() if isinstance(m, nn.Linear)]
         # Hand-written passes (views of the modules' tensors, gradients written into views of
         # one flat buffer per network) and the direct Adam steps, the latter bound lazily (they
         # create the optimiser state) and again after a load.
-        self._actor_pass = ActorPass(self.actor, self._actor_layout.views(self._actor_grad))
-        self._critic_pass = CriticPass(self.critic, self._critic_layout.views(self._critic_grad))
-        self._actor_target_pass = ActorPass(self.actor_target)
-        self._critic_target_pass = CriticPass(self.critic_target)
-        self._bn_counts = self._actor_pass.counts + self._critic_pass.counts
-        # all of them are the online int64 buffer (batch norm is the only normalisation with
-        # buffers here): then one add_ counts a batch everywhere
-        counts = self._online_buf.get(torch.int64)
-        self._count_buf = (
-            counts
-            if counts is not None
-            and sorted(c.data_ptr() for c in self._bn_counts)
-            == [counts[i].data_ptr() for i in range(len(counts))]
-            else None
-        )
+        actor_grads = self._actor_layout.views(self._actor_grad)
+        self._actor_pass = ActorPass(self.actor, actor_grads, kernels)
+        critic_grads = self._critic_layout.views(self._critic_grad)
+        self._critic_pass = CriticPass(self.critic, critic_grads, kernels)
+        self._actor_target_pass = ActorPass(self.actor_target, kernels=kernels)
+        self._critic_target_pass = CriticPass(self.critic_target, kernels=kernels)
+        # The batch counts of every batch norm are the online int64 buffer (batch norm is the
+        # only normalisation with buffers here), so one add_ counts a batch everywhere.
+        counts = [*self._actor_pass.counts, *self._critic_pass.counts]
+        self._count_buf = self._online_buf.get(torch.int64)
+        whole = [] if self._count_buf is None else [c.data_ptr() for c in self._count_buf]
+        if sorted(c.data_ptr() for c in counts) != whole:
+            raise RuntimeError("batch counts are not views of the flat int64 buffer")
         self._adams: tuple[FusedAdam, FusedAdam] | None = None
         self._policy = folded_policy(self.actor)
         self.n_updates = 0
@@ -242,7 +242,8 @@ class DDPG:
         self._soft_update(tau)
 
     def _soft_update(self, tau: float) -> None:
-        torch._foreach_lerp_(self._soft_target, self._soft_online, tau)
+        for target, online in zip(self._soft_target, self._soft_online, strict=True):
+            target.lerp_(online, tau)  # one op per layout segment (one per network by default)
         for target, online in self._stat_pairs:  # none without batch norm
             target.copy_(online)
 
@@ -269,7 +270,7 @@ class DDPG:
         # version counters in inference mode; bump them here, for version trackers such as
         # FoldedPolicy (views share their buffer's counter).
         for t in self._versioned:
-            _increment_version(t)
+            torch.autograd.graph.increment_version(t)
         return out
 
     def _bind_adams(self) -> None:
@@ -280,6 +281,7 @@ class DDPG:
                 self._actor_layout,
                 self._flat_actor,
                 self._actor_grad,
+                direct=self.kernels.direct_adam,
             ),
             FusedAdam(
                 self.critic_opt,
@@ -287,6 +289,7 @@ class DDPG:
                 self._critic_layout,
                 self._flat_critic,
                 self._critic_grad,
+                direct=self.kernels.direct_adam,
             ),
         )
 
@@ -310,9 +313,8 @@ class DDPG:
         critic_loss = torch.dot(td_error, td_error) / n  # MSE (F.mse_loss costs ~4x more here)
         critic.backward((td_error * (2.0 / n))[:, None], cache)  # d mean((q - y)^2) / dq
         if cfg.critic_l2 > 0.0:  # d (0.5 c sum W^2) / dW = c W
-            torch._foreach_add_(
-                critic.weight_grads, torch._foreach_mul(critic.weights, cfg.critic_l2)
-            )
+            for g, w in zip(critic.weight_grads, critic.weights, strict=True):
+                g.add_(w * cfg.critic_l2)
         critic_adam.step()
 
         # Eq. 5: actor in train mode, the (updated) critic with its running statistics; see
@@ -324,8 +326,6 @@ class DDPG:
         actor_adam.step()
         if self._count_buf is not None:  # num_batches_tracked, as BatchNorm1d does
             self._count_buf.add_(1)
-        elif self._bn_counts:
-            torch._foreach_add_(self._bn_counts, 1)
 
         self._soft_update(cfg.tau)
         self.n_updates += 1

@@ -91,8 +91,9 @@ def flatten_parameters_(module: nn.Module, flat: Tensor, layout: FlatLayout) -> 
     Replaces the ``nn.Parameter`` objects (same names, order and ``requires_grad``): do it before
     anything (an optimiser, a pass, a snapshot) holds on to them.
     """
-    named = [(m, name, p) for m in module.modules() for name, p in m._parameters.items()]
-    named = [(m, name, p) for m, name, p in named if p is not None]
+    named = [
+        (m, name, p) for m in module.modules() for name, p in m.named_parameters(recurse=False)
+    ]
     params = list(module.parameters())
     if len(named) != len(params) or any(
         a is not b for (_, _, a), b in zip(named, params, strict=True)
@@ -102,7 +103,7 @@ def flatten_parameters_(module: nn.Module, flat: Tensor, layout: FlatLayout) -> 
     with torch.no_grad():
         for (m, name, p), v in zip(named, views, strict=True):
             v.copy_(p)
-            m._parameters[name] = nn.Parameter(v, requires_grad=p.requires_grad)
+            setattr(m, name, nn.Parameter(v, requires_grad=p.requires_grad))
 
 
 def norm_buffer_slots(module: nn.Module) -> list[tuple[nn.Module, str]]:
@@ -111,8 +112,7 @@ def norm_buffer_slots(module: nn.Module) -> list[tuple[nn.Module, str]]:
         (m, name)
         for m in module.modules()
         if is_normalisation(m)
-        for name, b in m._buffers.items()
-        if b is not None
+        for name, _ in m.named_buffers(recurse=False)
     ]
 
 
@@ -120,17 +120,17 @@ def flatten_buffers_(slots: Sequence[tuple[nn.Module, str]], flats: dict[torch.d
     """Point the buffers ``slots`` at consecutive views of ``flats[dtype]`` (values kept)."""
     pos = dict.fromkeys(flats, 0)
     for m, name in slots:
-        b = m._buffers[name]
+        b = m.get_buffer(name)
         n = b.numel()
         v = flats[b.dtype][pos[b.dtype] : pos[b.dtype] + n].view(b.shape)
         v.copy_(b)
         pos[b.dtype] += n
-        m._buffers[name] = v
+        setattr(m, name, v)  # an existing buffer's name: stays a (persistent) buffer
 
 
 def buffer_sizes(slots: Sequence[tuple[nn.Module, str]]) -> dict[torch.dtype, int]:
     sizes: dict[torch.dtype, int] = {}
     for m, name in slots:
-        b = m._buffers[name]
+        b = m.get_buffer(name)
         sizes[b.dtype] = sizes.get(b.dtype, 0) + b.numel()
     return sizes

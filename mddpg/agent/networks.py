@@ -103,9 +103,19 @@ class Critic(nn.Module):
         return self.out(self.body(h))
 
 
+NORMALISATION_TYPES = (
+    nn.BatchNorm1d,
+    nn.BatchNorm2d,
+    nn.BatchNorm3d,
+    nn.SyncBatchNorm,
+    nn.LayerNorm,
+    nn.GroupNorm,
+)
+
+
 def is_normalisation(module: nn.Module) -> bool:
     """True for normalisation layers (their parameters are not perturbed by parameter noise)."""
-    return isinstance(module, nn.modules.batchnorm._BatchNorm | nn.LayerNorm | nn.GroupNorm)
+    return isinstance(module, NORMALISATION_TYPES)
 
 
 class FoldedPolicy:

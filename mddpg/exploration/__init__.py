@@ -1,7 +1,12 @@
 """Exploration strategies (Section IV): OU, parameter-space and feedback noise (numpy + torch)."""
 
-from mddpg.exploration.bounds import ExplorationBounds, parse_bounds
-from mddpg.exploration.explorer import KINDS, Explorer, make_exploration
+from mddpg.exploration.bounds import (
+    ExplorationBounds,
+    ExplorationConfigError,
+    ExplorationWarning,
+    parse_bounds,
+)
+from mddpg.exploration.explorer import KINDS, ExplorationGroup, Explorer, make_exploration
 from mddpg.exploration.feedback import (
     ActionNoiseFeedback,
     FeedbackParamSigma,
@@ -20,6 +25,9 @@ __all__ = [
     "ActionNoiseFeedback",
     "AdaptiveParamSigma",
     "ExplorationBounds",
+    "ExplorationConfigError",
+    "ExplorationGroup",
+    "ExplorationWarning",
     "Explorer",
     "FeedbackParamSigma",
     "OUNoise",

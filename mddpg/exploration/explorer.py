@@ -25,14 +25,15 @@ The loop calls the same methods for every kind (unused signals are ignored)::
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
 from torch import nn
 
-from mddpg.exploration.bounds import ExplorationBounds, parse_bounds
+from mddpg.exploration.bounds import ExplorationBounds, check, parse_bounds
 from mddpg.exploration.feedback import (
     ActionNoiseFeedback,
     FeedbackParamSigma,
@@ -40,8 +41,10 @@ from mddpg.exploration.feedback import (
 )
 from mddpg.exploration.ou import OUNoise
 from mddpg.exploration.param_noise import AdaptiveParamSigma, PerturbedActor
+from mddpg.schema import Schema
 
-KINDS = ("none", "ou", "param", "feedback_ou", "feedback_param", "feedback")
+Kind = Literal["none", "ou", "param", "feedback_ou", "feedback_param", "feedback"]
+KINDS: tuple[str, ...] = typing.get_args(Kind)
 
 STAT_KEYS = ("ou_sigma", "ou_mu_z", "d_s", "dr", "param_sigma", "d_p", "delta", "r_m", "r_avg")
 
@@ -185,8 +188,14 @@ class Explorer:
                 part.load_state_dict(state[name])
 
 
+class ExplorationGroup(Schema):
+    """The ``exploration`` config group (``conf/exploration/<name>.yaml``)."""
+
+    kind: Kind
+
+
 def make_exploration(
-    kind: str,
+    kind: str | Mapping[str, Any] | ExplorationGroup,
     bounds: Mapping[str, Any] | ExplorationBounds,
     *,
     actor: nn.Module,
@@ -196,12 +205,14 @@ def make_exploration(
     torch_generator: torch.Generator | None = None,
     act_dim: int = 6,
     snapshot: Callable[[nn.Module], Callable[[np.ndarray], np.ndarray]] | None = None,
+    source: str = "exploration_rules",
+    kind_source: str = "exploration",
 ) -> Explorer:
     """Build the explorer of ``kind`` (one of :data:`KINDS`).
 
     Args:
-        kind: exploration strategy name.
-        bounds: the ``rules/exploration/paper.yaml`` mapping (see :mod:`mddpg.exploration.bounds`).
+        kind: exploration strategy name, or the whole ``exploration`` group ``{kind: ...}``.
+        bounds: the exploration table mapping (see :mod:`mddpg.exploration.bounds`).
         actor: the agent's online actor (``agent.actor``).
         action_bound: b (``agent.cfg.net.action_bound``).
         gamma: discount of Eq. 16 (``agent.cfg.gamma``).
@@ -211,14 +222,15 @@ def make_exploration(
         act_dim: action dimension.
         snapshot: optional fast numpy stand-in builder for the perturbed actor (the training loop
             passes ``mddpg.agent.networks.folded_policy``); None keeps the torch forward.
-    """
-    if kind not in KINDS:
-        import difflib
+        source: label of the table in messages (e.g. ``rules/exploration/paper.yaml``).
+        kind_source: label of the ``exploration`` group in messages (e.g.
+            ``conf/exploration/feedback.yaml``).
 
-        close = difflib.get_close_matches(str(kind), KINDS, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ValueError(f"unknown exploration kind {kind!r}; allowed: {', '.join(KINDS)}{hint}")
-    cfg = parse_bounds(bounds)
+    Raises :class:`~mddpg.exploration.bounds.ExplorationConfigError` for a wrong kind or table.
+    """
+    group = kind if isinstance(kind, Mapping | ExplorationGroup) else {"kind": kind}
+    kind = check(ExplorationGroup, group, kind_source).kind
+    cfg = parse_bounds(bounds, source)
     an, pn = cfg.action_noise, cfg.param_noise
     noise = noise_rule = perturbed = param_rule = None
     if kind in ("ou", "feedback_ou", "feedback"):

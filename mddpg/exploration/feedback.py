@@ -42,7 +42,12 @@ from typing import Any
 
 import numpy as np
 
-from mddpg.exploration.bounds import ActionNoiseBounds, ParamNoiseBounds
+from mddpg.exploration.bounds import (
+    DELTA_RULES,
+    SIGMA_RULES,
+    ActionNoiseBounds,
+    ParamNoiseBounds,
+)
 from mddpg.exploration.ou import OUNoise
 from mddpg.exploration.param_noise import AdaptiveParamSigma
 
@@ -71,7 +76,7 @@ def sigma_step(sigma: float, dr: float, d_s: float, b_sigma: float, rule: str) -
         return sigma - b_sigma * (s - 0.5)
     if rule == "as_written":
         return sigma - b_sigma * s
-    raise ValueError(f"unknown sigma_rule {rule!r}; allowed: centred, as_written")
+    raise ValueError(f"unknown sigma_rule {rule!r}; allowed: {', '.join(SIGMA_RULES)}")
 
 
 def mu_z(dz_t: float, dz_e: float, b_mu: float) -> float:
@@ -95,7 +100,7 @@ def feedback_threshold(
         return max(0.0, update_rate * dr_m - epsilon)
     if rule == "prose":
         return max(0.0, update_rate * -dr_m - epsilon)
-    raise ValueError(f"unknown delta_rule {rule!r}; allowed: prose, as_written")
+    raise ValueError(f"unknown delta_rule {rule!r}; allowed: {', '.join(DELTA_RULES)}")
 
 
 @dataclass(frozen=True)

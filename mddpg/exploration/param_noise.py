@@ -18,7 +18,15 @@ from torch import nn
 
 from mddpg.exploration.bounds import ParamNoiseBounds
 
-_NORM_TYPES = (nn.modules.batchnorm._BatchNorm, nn.LayerNorm, nn.GroupNorm)
+# normalisation layers, not perturbed (public classes; = mddpg.agent.networks.NORMALISATION_TYPES)
+_NORM_TYPES = (
+    nn.BatchNorm1d,
+    nn.BatchNorm2d,
+    nn.BatchNorm3d,
+    nn.SyncBatchNorm,
+    nn.LayerNorm,
+    nn.GroupNorm,
+)
 
 
 def _perturbable(module: nn.Module) -> list[torch.Tensor]:
@@ -60,7 +68,8 @@ class PerturbedActor:
     @torch.no_grad()
     def perturb(self, sigma: float) -> None:
         """pi_tilde <- pi with theta + N(0, sigma^2 I) on all non-normalisation parameters."""
-        torch._foreach_copy_(self._targets, self._sources)  # = load_state_dict, much faster
+        for target, source in zip(self._targets, self._sources, strict=True):
+            target.copy_(source)  # = load_state_dict, much faster
         for p in self._params:
             p.add_(torch.randn(p.shape, generator=self.generator), alpha=sigma)
 

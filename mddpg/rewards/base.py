@@ -1,25 +1,21 @@
-"""The shared shape of a reward: ``r = r1 + r_step`` (Eq. 8), and the factory from config."""
+"""The shared shape of a reward: ``r = r1 + r_step`` (Eq. 8) minus a failure penalty."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from mddpg.envs import StepData
-from mddpg.fuzzy.errors import allowed_list, did_you_mean
+from mddpg.schema import ConfigError
 
-KINDS = ("fuzzy", "time", "time_force")
-# Subtracted when a safety limit ends the episode. The paper gives none; without one, every
-# step's reward being negative, tripping a limit early (no future rewards) pays better than
-# inserting. 1 / (1 - gamma) = 20 at gamma = 0.95 bounds what any remaining episode can cost.
+# The class default of ``failure_penalty``: ``auto`` (mddpg.rewards.factory) for per-step rewards
+# >= -1 (the paper's fuzzy table, the time reward) at gamma = 0.95 (Table I): 1 / (1 - 0.95).
 DEFAULT_FAILURE_PENALTY = 20.0
-KEYS = ("kind", "success_bonus", "failure_penalty")
 
 
-class RewardConfigError(ValueError):
-    """The ``reward`` config group is wrong (names the key and what is allowed)."""
+class RewardConfigError(ConfigError):
+    """The ``reward`` config group or the reward's table is wrong (file, key, found, allowed)."""
 
 
 def success_bonus(success: np.ndarray, steps: np.ndarray, k_max: int) -> np.ndarray:
@@ -31,7 +27,8 @@ class StepReward:
     """Base class: ``__call__(step) = at(...) + r1 (if enabled) - failure_penalty * failed``.
 
     Subclasses implement :meth:`at`, the per-step reward at explicit values (arrays ``(N,)``):
-    depth (mm), dz (executed z translation toward the goal, mm), f_max (N), m_max (Nm).
+    depth (mm), dz (executed z translation toward the goal, mm), f_max (N), m_max (Nm); and
+    :meth:`step_lower_bound`, the smallest value :meth:`at` takes on a step the episode survives.
     """
 
     name = "base"
@@ -43,6 +40,13 @@ class StepReward:
         self.failure_penalty = failure_penalty
 
     def at(self, depth: Any, dz: Any, f_max: Any, m_max: Any, goal_depth: float) -> np.ndarray:
+        raise NotImplementedError
+
+    def step_lower_bound(
+        self, max_force: float | None = None, max_moment: float | None = None
+    ) -> float:
+        """Smallest per-step term :meth:`at` on a step within the safety limits (``f_max <=
+        max_force`` N, ``m_max <= max_moment`` Nm); the step that trips a limit is excluded."""
         raise NotImplementedError
 
     def step_part(self, total: float, success: bool, steps: int, k_max: int, failed: bool) -> float:
@@ -74,38 +78,3 @@ class StepReward:
         if self.failure_penalty:
             r = r - self.failure_penalty * np.asarray(step.failed, dtype=float)
         return r
-
-
-def make_reward(cfg: Mapping[str, Any], table: Any = None, source: str = "reward") -> StepReward:
-    """Build the reward from the ``reward`` config group.
-
-    ``cfg``: ``{kind: fuzzy|time|time_force, success_bonus: bool, failure_penalty: float}``;
-    ``table``: the fuzzy rule table (path, mapping or RuleSystem) for ``kind: fuzzy``.
-    """
-    from mddpg.rewards.accurate import TimeForceReward, TimeReward
-    from mddpg.rewards.fuzzy import FuzzyReward
-
-    for key in cfg:
-        if key not in KEYS:
-            raise RewardConfigError(
-                f"{source}.{key}: unknown key; allowed: {allowed_list(KEYS)}"
-                f"{did_you_mean(key, KEYS)}"
-            )
-    kind = cfg.get("kind", "fuzzy")
-    if kind not in KINDS:
-        raise RewardConfigError(
-            f"{source}.kind: unknown reward {kind!r}; allowed: "
-            f"{allowed_list(KINDS)}{did_you_mean(kind, KINDS)}"
-        )
-    bonus = cfg.get("success_bonus", True)
-    if not isinstance(bonus, bool):
-        raise RewardConfigError(f"{source}.success_bonus: expected true or false, found {bonus!r}")
-    penalty = cfg.get("failure_penalty", DEFAULT_FAILURE_PENALTY)
-    if isinstance(penalty, bool) or not isinstance(penalty, (int, float)):
-        raise RewardConfigError(f"{source}.failure_penalty: expected a number, found {penalty!r}")
-    if kind == "fuzzy":
-        if table is None:
-            raise RewardConfigError(f"{source}.kind: 'fuzzy' needs a rule table")
-        return FuzzyReward(table, use_success_bonus=bonus, failure_penalty=float(penalty))
-    cls = TimeReward if kind == "time" else TimeForceReward
-    return cls(use_success_bonus=bonus, failure_penalty=float(penalty))

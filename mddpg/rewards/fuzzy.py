@@ -34,8 +34,10 @@ class FuzzyReward(StepReward):
         self.system = table if isinstance(table, RuleSystem) else load_rule_system(table)
         if set(self.system.inputs) != set(INPUTS):
             raise RewardConfigError(
-                f"{self.system.source}: the fuzzy reward feeds the inputs {', '.join(INPUTS)}; "
-                f"this table takes {', '.join(self.system.inputs)}"
+                self.system.source,
+                "variables",
+                f"found the inputs {', '.join(self.system.inputs)}; allowed: exactly the inputs "
+                f"the fuzzy reward feeds, {', '.join(INPUTS)}",
             )
 
     def at(self, depth: Any, dz: Any, f_max: Any, m_max: Any, goal_depth: float) -> np.ndarray:
@@ -43,3 +45,11 @@ class FuzzyReward(StepReward):
         if all(type(v) is float for v in values.values()):  # one point: the fastest path
             return np.float64(self.system.evaluate_point(values))
         return self.system.evaluate(values)
+
+    def step_lower_bound(
+        self, max_force: float | None = None, max_moment: float | None = None
+    ) -> float:
+        """The output set's smallest scaled consequent (or its ``no_rule_fires`` value): a
+        weighted average of consequents never goes below it (-1 for ``rules/reward/paper.yaml``).
+        """
+        return self.system.sets[self.system.output].output_range[0]

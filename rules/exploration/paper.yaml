@@ -1,6 +1,9 @@
 # Bounds and rates of the exploration strategies (Section IV). The paper names B_sigma, B_mu,
 # theta (update rate) and epsilon but gives no values; where a number is not from the paper it
 # says so. Initial scales are from the authors' code (facts.md section 3).
+# Every key is required. Checked (mddpg/exploration/bounds.py): finite numbers; dt > 0 and
+# theta * dt < 2 (else no or diverging OU noise); 0 < sigma_min <= sigma_init <= sigma_max;
+# b_sigma, b_mu, epsilon >= 0; factor > 1; target_distance > 0; 0 < update_rate <= 1.
 action_noise:                # OU noise in action space (Section IV-A), on the policy's output a
   theta: 0.15                # OU mean reversion (authors' code: "xi" in the paper)
   dt: 0.01                   # OU time step (authors' code)

@@ -67,9 +67,9 @@ def test_terminated_does_not_bootstrap_truncated_does():
 def test_soft_update_arithmetic():
     agent = DDPG()
     with torch.no_grad():
-        for p in agent._online_params:
+        for p in [*agent.actor.parameters(), *agent.critic.parameters()]:
             p.fill_(4.0)
-        for p in agent._target_params:
+        for p in [*agent.actor_target.parameters(), *agent.critic_target.parameters()]:
             p.fill_(2.0)
     agent.soft_update_targets(0.25)
     for p in [*agent.actor_target.parameters(), *agent.critic_target.parameters()]:
@@ -126,13 +126,82 @@ def test_actor_loss_leaves_critic_gradients_alone():
         torch.testing.assert_close(p.grad, p_ref.grad, rtol=0, atol=0)
 
 
-def test_critic_l2_changes_the_step():
-    buf = _buffer()
-    a, b = DDPG(), DDPG(DDPGConfig(critic_l2=1e-2))
-    batch = buf.sample(64, np.random.default_rng(0))
+@pytest.mark.parametrize("manual", [True, False], ids=["manual", "autograd"])
+def test_critic_l2_adds_c_times_the_weights_to_their_gradients(manual):
+    """Catches: the L2 term ignored, scaled wrongly (0.5 c W), applied to biases or batch-norm
+    parameters, or added to the reported loss. d(0.5 c sum W^2)/dW = c W on Linear weights."""
+    c = 1e-2
+    batch = _buffer().sample(64, np.random.default_rng(0))
+    a = DDPG(DDPGConfig(manual_gradients=manual))
+    b = DDPG(DDPGConfig(critic_l2=c, manual_gradients=manual))
+    weights = {id(m.weight) for m in b.critic.modules() if isinstance(m, torch.nn.Linear)}
+    before = [p.detach().clone() for p in b.critic.parameters()]
     la, lb = a.update(batch), b.update(batch)
-    assert la["critic_loss"] == pytest.approx(lb["critic_loss"])  # reported loss excludes L2
-    assert not torch.equal(a.critic.out.weight, b.critic.out.weight)
+    assert la["critic_loss"] == lb["critic_loss"]  # reported loss excludes L2
+    assert len(weights) == 4  # state and action branches, the hidden layer, the output
+    for pa, pb, w in zip(a.critic.parameters(), b.critic.parameters(), before, strict=True):
+        expected = c * w if id(pb) in weights else torch.zeros_like(w)
+        torch.testing.assert_close(pb.grad - pa.grad, expected, rtol=1e-5, atol=1e-7)
+
+
+@pytest.mark.parametrize("manual", [True, False], ids=["manual", "autograd"])
+def test_update_soft_updates_the_targets_at_cfg_tau(manual):
+    """Catches: update() soft-updating at another rate than cfg.tau (a constant, 1 - tau), the
+    soft update before the optimiser steps (targets following the old weights), or none. After
+    one update every target parameter is exactly lerp(old target, new online, tau) and, in
+    exact arithmetic, old + tau (new - old)."""
+    tau = 0.3
+    agent = DDPG(DDPGConfig(tau=tau, manual_gradients=manual), seed=5)
+    targets = [*agent.actor_target.parameters(), *agent.critic_target.parameters()]
+    onlines = [*agent.actor.parameters(), *agent.critic.parameters()]
+    buf = _buffer()
+    agent.update(buf.sample(64, np.random.default_rng(0)))  # targets start equal to the online
+    old = [t.detach().clone() for t in targets]
+    agent.update(buf.sample(64, np.random.default_rng(1)))
+    moved = 0
+    for t, o, t0 in zip(targets, onlines, old, strict=True):
+        assert torch.equal(t, torch.lerp(t0, o.detach(), tau))
+        exact = t0.double() + tau * (o.detach().double() - t0.double())
+        torch.testing.assert_close(t.double(), exact, rtol=0, atol=1e-7)
+        moved += int(not torch.equal(t, t0))
+    assert moved == len(targets)  # every tensor moved (the online weights all changed)
+
+
+@pytest.mark.parametrize("manual", [True, False], ids=["manual", "autograd"])
+def test_update_discounts_with_cfg_gamma(manual):
+    """Catches: the TD target inside update() using a constant discount (0.95, the default)
+    instead of cfg.gamma. Q' = 2 and Q = 1 everywhere, gamma = 0.5: y = r + 0.5 * 2 (1 - done);
+    rows (0.5, live), (-1, terminal), (0.25, truncated): y = 1.5, -1, 1.25."""
+    agent = DDPG(DDPGConfig(gamma=0.5, manual_gradients=manual))
+    with torch.no_grad():
+        agent.critic_target.out.weight.zero_()
+        agent.critic_target.out.bias.fill_(2.0)
+        agent.critic.out.weight.zero_()
+        agent.critic.out.bias.fill_(1.0)
+    losses = agent.update(_batch(rewards=[0.5, -1.0, 0.25], terminated=[0, 1, 0]))
+    # mean((1 - 1.5)^2, (1 + 1)^2, (1 - 1.25)^2) = (0.25 + 4 + 0.0625) / 3
+    assert losses["critic_loss"] == pytest.approx(4.3125 / 3, rel=1e-6)
+
+
+@pytest.mark.parametrize("manual", [True, False], ids=["manual", "autograd"])
+def test_each_network_steps_at_its_own_learning_rate(manual):
+    """Catches: the learning rates swapped or fixed. Adam's first step moves every parameter by
+    lr |g| / (|g| + eps), eps = 1e-8 (m and v are g and g^2 after bias correction)."""
+    cfg = DDPGConfig(actor_lr=2e-4, critic_lr=3e-3, manual_gradients=manual)
+    agent = DDPG(cfg, seed=2)
+    nets = {"actor": (agent.actor, 2e-4), "critic": (agent.critic, 3e-3)}
+    before = {k: [p.detach().clone() for p in net.parameters()] for k, (net, _) in nets.items()}
+    agent.update(_buffer().sample(64, np.random.default_rng(3)))
+    for key, (net, lr) in nets.items():
+        checked = 0
+        for p, p0 in zip(net.parameters(), before[key], strict=True):
+            g = p.grad.double().abs()
+            big = g > 1e-7
+            step = (p.detach() - p0)[big].abs().double()
+            expected = lr * g[big] / (g[big] + 1e-8)
+            torch.testing.assert_close(step, expected, rtol=2e-3, atol=0)
+            checked += int(big.sum())
+        assert checked > 2000, key
 
 
 def test_state_dict_round_trip_is_bit_identical():

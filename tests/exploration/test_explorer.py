@@ -1,4 +1,5 @@
 import ast
+import copy
 import math
 import pathlib
 
@@ -6,8 +7,17 @@ import numpy as np
 import pytest
 import torch
 
-from mddpg.agent.networks import Actor, NetworkConfig
-from mddpg.exploration import KINDS, OUNoise, StepFeedback, make_exploration
+from mddpg.agent.networks import Actor, NetworkConfig, folded_policy
+from mddpg.exploration import (
+    KINDS,
+    ExplorationConfigError,
+    ExplorationGroup,
+    OUNoise,
+    StepFeedback,
+    make_exploration,
+)
+from mddpg.exploration.param_noise import _perturbable
+from mddpg.schema import ConfigError
 
 OBS = np.random.default_rng(0).uniform(-1, 1, (64, 12)).astype(np.float32)
 
@@ -20,15 +30,21 @@ def _actor():
     return actor
 
 
-def _make(kind, table, actor=None, seed=1):
+def _make(kind, table, actor=None, seed=1, gamma=0.95, snapshot=None):
     return make_exploration(
         kind,
         table,
         actor=actor or _actor(),
         action_bound=0.2,
-        gamma=0.95,
+        gamma=gamma,
         rng=np.random.default_rng(seed),
+        snapshot=snapshot,
     )
+
+
+def _pi(actor, obs):
+    with torch.no_grad():
+        return actor(torch.from_numpy(np.atleast_2d(obs))).numpy().squeeze(0)
 
 
 def _fb(scale=1.0):
@@ -155,9 +171,169 @@ def test_state_dict_round_trip_repeats_everything(table):
         _make("ou", table, actor).load_state_dict(state)
 
 
-def test_unknown_kind_suggests(table):
-    with pytest.raises(ValueError, match="did you mean 'feedback_ou'"):
-        _make("feedback-ou", table)
+def test_unknown_kind_is_one_line_with_a_suggestion(table):
+    with pytest.raises(ExplorationConfigError) as info:
+        make_exploration(
+            "feedback-ou",
+            table,
+            actor=_actor(),
+            action_bound=0.2,
+            gamma=0.95,
+            rng=np.random.default_rng(0),
+            kind_source="conf/exploration/feedback.yaml",
+        )
+    assert isinstance(info.value, ConfigError)
+    assert str(info.value) == (
+        "conf/exploration/feedback.yaml: kind: found the text 'feedback-ou'; allowed: none | ou "
+        "| param | feedback_ou | feedback_param | feedback (did you mean 'feedback_ou'?)"
+    )
+
+
+def test_the_exploration_group_is_checked_whole(table):
+    ex = _make({"kind": "ou"}, table)
+    assert ex.kind == "ou" and ex.noise is not None
+    assert _make(ExplorationGroup(kind="param"), table).perturbed is not None
+    with pytest.raises(ExplorationConfigError, match=r"^exploration: sigma: unknown key; allowed"):
+        _make({"kind": "ou", "sigma": 0.3}, table)
+    with pytest.raises(ExplorationConfigError, match=r"^exploration: kind: missing key$"):
+        _make({}, table)
+
+
+def test_a_bad_table_names_its_source(table):
+    table["action_noise"]["dt"] = 0.0
+    with pytest.raises(ExplorationConfigError, match=r"^rules/exploration/x.yaml: action_noise.dt"):
+        make_exploration(
+            "ou",
+            table,
+            actor=_actor(),
+            action_bound=0.2,
+            gamma=0.95,
+            rng=np.random.default_rng(0),
+            source="rules/exploration/x.yaml",
+        )
+
+
+def test_reset_episode_restarts_the_ou_state(table):
+    """Catches: OU noise not reset at episode starts (Explorer.reset_episode skipping
+    ``noise.reset()``, so the correlated state x of the last episode carries over), and mu kept.
+    After a reset the first action is pi(s) + sigma sqrt(dt) z, with sigma the adapted one."""
+    actor = _actor()
+    ex = _make("feedback_ou", table, actor, seed=3)
+    for i in range(30):
+        ex.act(OBS[i])
+        ex.after_step(_fb(scale=-1.0))  # worse than the expert: sigma grows, mu_z > 0
+    sigma = ex.noise.sigma
+    assert sigma > 0.2 and np.abs(ex.noise._x).max() > 0.01 and ex.noise.mu[2] > 0
+    rng = copy.deepcopy(ex.noise.rng)
+    ex.reset_episode()
+    z = rng.standard_normal(6)
+    expected = np.clip(_pi(actor, OBS[0]) + sigma * math.sqrt(0.01) * z, -0.2, 0.2)
+    np.testing.assert_allclose(ex.act(OBS[0]), expected, rtol=0, atol=1e-7)
+    assert ex.noise.sigma == sigma  # the adapted sigma survives the episode boundary
+
+
+@pytest.mark.parametrize(
+    ("r_t", "r_e"),
+    [(-0.2, -0.5), (-0.5, -0.2)],
+    ids=["better_than_expert", "worse_than_expert"],
+)
+def test_after_step_moves_sigma_and_mu_as_the_paper_says(table, r_t, r_e):
+    """Eqs. 11-14 through Explorer.after_step, hand-computed. Catches: action-space feedback
+    disconnected (after_step a no-op), dr of Eq. 12 with its sign flipped (r_e - r_t), the rule
+    changing a noise the explorer does not act with. Better than the expert (r_t > r_e): sigma
+    shrinks; worse: it grows (centred reading of Eq. 13). The executed dz (-0.8 mm) lags the
+    expert's (-1.0 mm): mu_z = B_mu sign(dz_e) tanh(dz_e - dz_t) > 0 pushes deeper."""
+    actor = _actor()
+    ex = _make("feedback_ou", table, actor, seed=4)
+    ex.reset_episode()
+    a_e = np.array([0.1, 0.0, -1.0, 0.0, 0.0, 0.0])
+    a_t = np.array([0.1, 0.0, -0.8, 0.0, 0.0, 0.0])
+    ex.after_step(StepFeedback(a_e, a_t, reward=r_t, expert_reward=r_e))
+    d_s = math.sqrt(0.2**2 / 6)  # Eq. 11
+    dr = r_t - r_e  # Eq. 12
+    sigma = 0.2 - 0.005 * (1.0 / (1.0 + math.exp(-dr / (d_s + 1.0))) - 0.5)  # Eq. 13
+    mu_z = 0.05 * -1.0 * math.tanh(-1.0 - -0.8)  # Eq. 14
+    stats = ex.stats()
+    assert stats["d_s"] == pytest.approx(d_s, rel=1e-12)
+    assert stats["dr"] == pytest.approx(dr, rel=1e-12)
+    assert stats["ou_sigma"] == pytest.approx(sigma, rel=1e-12)
+    assert (sigma < 0.2) == (r_t > r_e)
+    assert stats["ou_mu_z"] == pytest.approx(mu_z, rel=1e-12) and mu_z > 0
+    # the next action uses them: x starts at 0, so a = pi + mu + sigma sqrt(dt) z
+    rng = copy.deepcopy(ex.noise.rng)
+    noise = sigma * math.sqrt(0.01) * rng.standard_normal(6)
+    noise[2] += mu_z
+    expected = np.clip(_pi(actor, OBS[1]) + noise, -0.2, 0.2)
+    np.testing.assert_allclose(ex.act(OBS[1]), expected, rtol=0, atol=1e-7)
+
+
+def test_act_clips_to_the_action_bound(table):
+    """Catches: exploratory actions not clipped to [-b, b] (or clipped to another bound)."""
+    actor = _actor()
+    ex = _make("ou", table, actor, seed=2)
+    ex.noise.sigma = 50.0  # noise of ~5 per step: most components outside [-0.2, 0.2]
+    rng = copy.deepcopy(ex.noise.rng)
+    a = np.stack([ex.act(o) for o in OBS[:5]])
+    x, ref = np.zeros(6), []
+    for o in OBS[:5]:
+        x = x * (1 - 0.15 * 0.01) + 50.0 * 0.1 * rng.standard_normal(6)
+        ref.append(np.clip(_pi(actor, o) + x, -0.2, 0.2))
+    np.testing.assert_allclose(a, np.stack(ref), rtol=0, atol=1e-7)
+    assert np.sum(np.abs(a) == np.float32(0.2)) > 15
+
+
+def test_end_episode_scores_eq16_with_r1_and_the_given_gamma(table):
+    """Eq. 16 through Explorer.end_episode, hand-computed. Catches: r1 dropped from Eq. 16
+    (success_bonus not passed on), gamma not the one given, the discount running forwards."""
+    ex = _make("feedback_param", table, gamma=0.5)
+    ex.end_episode([-1.0, -0.5, -0.25], success_bonus=0.3, obs_batch=OBS)
+    # 0.25 * -1 + 0.5 * -0.5 + 1 * -0.25 + 0.3
+    assert ex.stats()["r_m"] == pytest.approx(-0.45, rel=1e-12)
+    assert ex.stats()["r_avg"] == pytest.approx(-0.45, rel=1e-12)
+    ex.end_episode([-1.0], success_bonus=0.0, obs_batch=None)  # replay too small: still scored
+    assert ex.stats()["r_m"] == -1.0
+    assert ex.stats()["r_avg"] == pytest.approx((-0.45 - 1.0) / 2, rel=1e-12)
+
+
+def test_adapted_param_sigma_scales_the_next_perturbation(table):
+    """Catches: the parameter-noise scale never adapted (end_episode leaving sigma alone with a
+    batch), or pi_tilde drawn with the initial instead of the adapted sigma. The first episode
+    has delta = 0 <= d_p, so Eq. 17 divides sigma by 1.01; the next perturbation is exactly
+    theta + sigma z for the generator's next draws z."""
+    actor = _actor()
+    ex = _make("feedback_param", table, actor)
+    ex.end_episode([-1.0] * 10, 0.0, obs_batch=OBS)
+    sigma = ex.stats()["param_sigma"]
+    assert sigma == pytest.approx(0.15 / 1.01, rel=1e-12) and ex.stats()["d_p"] > 0
+    gen = torch.Generator()
+    gen.set_state(ex.perturbed.generator.get_state())
+    ex.reset_episode()
+    pairs = list(zip(_perturbable(ex.perturbed.perturbed), _perturbable(actor), strict=True))
+    assert len(pairs) == 6  # weight and bias of three Linear layers
+    for p_tilde, p in pairs:
+        z = torch.randn(p.shape, generator=gen)
+        assert torch.equal(p_tilde, torch.add(p.detach(), z, alpha=sigma))
+
+
+def test_numpy_snapshot_path_equals_the_torch_path(table):
+    """Training acts and measures d_p (Eq. 18) through numpy snapshots of the actors
+    (folded_policy); the sequence of actions, d_p and sigma equals the torch modules' one."""
+    actor = _actor()
+    fast = _make("feedback", table, actor, seed=6, snapshot=folded_policy)
+    slow = _make("feedback", table, actor, seed=6)
+    for ep in range(3):
+        for ex in (fast, slow):
+            ex.reset_episode()
+        for i in range(5):
+            a_fast, a_slow = fast.act(OBS[i + ep]), slow.act(OBS[i + ep])
+            np.testing.assert_allclose(a_fast, a_slow, rtol=0, atol=1e-6)
+            for ex in (fast, slow):
+                ex.after_step(_fb(scale=(-1) ** i))
+        for ex in (fast, slow):
+            ex.end_episode([-0.5, -0.4, -0.3 * ep], 0.1 * ep, obs_batch=OBS)
+        sf, ss = fast.stats(), slow.stats()
+        assert sf["d_p"] == pytest.approx(ss["d_p"], rel=1e-5)
+        assert sf["param_sigma"] == ss["param_sigma"]
 
 
 def test_actor_in_train_mode_is_used_in_eval_mode(table):

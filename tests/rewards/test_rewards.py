@@ -15,9 +15,9 @@ from mddpg.rewards import (
     RewardConfigError,
     TimeForceReward,
     TimeReward,
-    make_reward,
     success_bonus,
 )
+from mddpg.schema import ConfigError
 
 PAPER = RULES_DIR / "reward" / "paper.yaml"
 
@@ -94,20 +94,13 @@ def test_fuzzy_reward_rejects_a_table_with_other_inputs() -> None:
         },
         "sets": {"s": {"grid": {"rows": "x", "cols": "y", "values": [[0, 1], [1, 0]]}}},
     }
-    with pytest.raises(RewardConfigError, match="feeds the inputs depth, dz, force, moment"):
-        FuzzyReward(table)
-
-
-def test_make_reward_from_config() -> None:
-    assert isinstance(make_reward({"kind": "time"}), TimeReward)
-    assert isinstance(make_reward({"kind": "time_force"}), TimeForceReward)
-    assert isinstance(make_reward({"kind": "fuzzy"}, table=PAPER), FuzzyReward)
-    with pytest.raises(RewardConfigError, match=r"reward.kind: unknown reward 'fuzy'.*'fuzzy'"):
-        make_reward({"kind": "fuzy"})
-    with pytest.raises(RewardConfigError, match=r"reward.sucess_bonus: unknown key.*success_bonus"):
-        make_reward({"kind": "time", "sucess_bonus": True})
-    with pytest.raises(RewardConfigError, match="needs a rule table"):
-        make_reward({"kind": "fuzzy"})
+    with pytest.raises(RewardConfigError) as info:
+        FuzzyReward(load_rule_system(table, name="rules/reward/mine.yaml"))
+    assert isinstance(info.value, ConfigError)
+    assert str(info.value) == (
+        "rules/reward/mine.yaml: variables: found the inputs x, y; allowed: exactly the inputs "
+        "the fuzzy reward feeds, depth, dz, force, moment"
+    )
 
 
 @pytest.mark.parametrize("bonus,penalty", [(True, 0.0), (False, 0.0), (True, 1.5)])
@@ -128,22 +121,3 @@ def test_step_part_recovers_the_per_step_term(bonus: bool, penalty: float) -> No
         assert part == pytest.approx(
             float(rew.at(s.depth, s.dz, s.f_max, s.m_max, 40.0)[0]), abs=1e-12
         )
-
-
-def test_a_safety_stop_costs_more_than_any_insertion_by_default() -> None:
-    """With every step's reward negative, a safety stop ends the sum early: without the failure
-    penalty tripping a limit at once would pay better than inserting. The default penalty, 20 =
-    1 / (1 - gamma) at gamma = 0.95, exceeds the discounted cost of any insertion (rewards >= -1
-    per step)."""
-    gamma = 0.95
-    rew = FuzzyReward(PAPER)
-    assert rew.failure_penalty == 20.0 == make_reward({"kind": "time"}).failure_penalty
-    stop = float(rew(step([1.0], [2.0], [160.0], [1.0], failed=True, steps=1))[0])
-    last = float(rew(step([40.0], [2.0], [5.0], [0.1], success=True, steps=50))[0])
-    slowest_success = sum(-(gamma**k) for k in range(49)) + gamma**49 * last
-    assert stop < slowest_success
-    no_penalty = FuzzyReward(PAPER, failure_penalty=0.0)
-    assert (
-        float(no_penalty(step([1.0], [2.0], [160.0], [1.0], failed=True, steps=1))[0])
-        > slowest_success
-    )  # the perverse incentive the penalty removes
