@@ -164,6 +164,9 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
             "kind",
             f"found '{kind}'; allowed: {' | '.join(KINDS)}{did_you_mean(kind, KINDS)}",
         )
+    from mddpg.rewards.factory import parse_reward_group
+
+    parse_reward_group(cfg["reward"], _label(sources, "reward", "reward"))
     task = load_task(cfg["task"], source=_label(sources, "task", "task"))
     controller = load_controller(cfg["controller"], source=_label(sources, "controller", None))
     table = None
@@ -220,6 +223,8 @@ def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> P
         table=t.reward_table,
         source=_label(sources, "reward", "reward"),
         gamma=a.gamma,
+        max_force=t.task.max_force,
+        max_moment=t.task.max_moment,
     )
     env = PegInHoleEnv(t.task, make_action_map(t.controller), reward)
     net = NetworkConfig(
