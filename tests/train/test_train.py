@@ -190,7 +190,10 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         (["train.episodes=0"], "train.episodes: found the number 0; allowed: a number >= 1"),
         (["task=dual_pegg"], "task=dual_pegg: no such option; allowed: dual_peg,"),
         (["task=dual_pegg"], "(did you mean 'dual_peg'?)"),
-        (["rules/reward@reward_rules=nope"], "rules/reward=nope: no such option; allowed: "),
+        (
+            ["rules/reward@reward_rules=nope"],
+            "reward_rules=nope: no such option; allowed: authors_code, paper",
+        ),
         (["train.episode=10"], "train.episode: unknown key; allowed: episodes,"),
         (["+train.episode=10"], "train.episode: unknown key; allowed: episodes, updates_every"),
         (["+train.episode=10"], "(did you mean 'episodes'?)"),
