@@ -56,6 +56,9 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
     inner = _config_error_cause(exc)
     if inner is not None:
         return str(inner)
+    yaml_error = _yaml_cause(exc)
+    if yaml_error is not None:
+        return yaml_error
     if isinstance(exc, OverrideParseException):
         return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
     cause = exc.__cause__ or exc.__context__
@@ -176,6 +179,7 @@ def hydra_app(
 
     def decorate(task: Callable[[Any], Any]) -> Callable[[], Any]:
         import hydra
+        import yaml
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException
 
@@ -202,7 +206,7 @@ def hydra_app(
                 return hydra_main()
             except ConfigError as exc:
                 raise SystemExit(f"error: {exc}") from None
-            except (HydraException, OmegaConfBaseException) as exc:
+            except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
 
         return main

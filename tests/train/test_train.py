@@ -252,3 +252,20 @@ def test_check_config_names_the_key(override: str, message: str) -> None:
     with pytest.raises(ConfigError) as info:
         check_config(composed([override]))
     assert message in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("name: bad\npegs: {positions: [[1, 2]\n", "bad.yaml, line 3: YAML error: while parsing"),
+        ("name: dup\nname: dup2\n", "dup.yaml, line 2: YAML error: while constructing a mapping"),
+    ],
+)
+def test_yaml_errors_in_a_user_task_are_one_line(tmp_path: Path, text: str, message: str) -> None:
+    name = message.split(".yaml")[0]
+    (tmp_path / "conf" / "task").mkdir(parents=True)
+    (tmp_path / "conf" / "task" / f"{name}.yaml").write_text(text)
+    result = run_cli([f"task={name}"], tmp_path)
+    assert result.returncode == 1
+    assert message in result.stderr and "Traceback" not in result.stderr, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
