@@ -111,41 +111,16 @@ def _first_line(text: str) -> str:
 
 def _resume_dir(resume: Any, default: str) -> str:
     """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint), or ``default``."""
-    if not resume:
-        return default
-    from pathlib import Path
+    from mddpg.runs.files import run_folder
 
-    from mddpg.runs.files import CHECKPOINT, ResumeError
-
-    folder = Path(str(resume))
-    if not (folder / CHECKPOINT).is_file():
-        raise ResumeError(
-            "resume",
-            "",
-            f"found '{resume}': no {CHECKPOINT} there"
-            + ("" if folder.is_dir() else " (no such folder)")
-            + "; allowed: a run folder written by mddpg-train",
-        )
-    return str(folder)
+    return str(run_folder(resume, "resume", "")) if resume else default
 
 
 def _eval_dir(run: Any) -> str:
     """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
-    from pathlib import Path
+    from mddpg.runs.files import run_folder
 
-    from mddpg.runs.files import CHECKPOINT, ResumeError
-
-    if not run:
-        raise ResumeError(
-            "conf/eval.yaml", "run", "missing; give the run folder, e.g. run=outputs/train/<time>"
-        )
-    if not (Path(str(run)) / CHECKPOINT).is_file():
-        raise ResumeError(
-            "conf/eval.yaml",
-            "run",
-            f"found '{run}': no {CHECKPOINT} there; allowed: a run folder written by mddpg-train",
-        )
-    return str(run)
+    return str(run_folder(run, "conf/eval.yaml", "run"))
 
 
 def _output_subdir(resume: Any) -> str:

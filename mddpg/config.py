@@ -9,6 +9,7 @@ tables (the config group ``rules``). mddpg's Hydra plugin
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -83,6 +84,54 @@ def group_source(group: str, package: str | None = None) -> str:
     if touched:
         label += " with overrides " + " ".join(touched)
     return label
+
+
+def command_overrides() -> list[str]:
+    """The command-line overrides of the running Hydra app (``hydra.*`` left out); ``[]``
+    outside one."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return []
+    return [str(o) for o in HydraConfig.get().overrides.task if not str(o).startswith("hydra.")]
+
+
+def override_key(override: str) -> str:
+    """The key of an override: ``+plot.x=1`` -> ``plot.x``, ``task@x=y`` -> ``task@x``."""
+    return override.split("=", 1)[0].lstrip("+~")
+
+
+def app_source(config_name: str, keys: Iterable[str] | None = None) -> str:
+    """``conf/<config_name>.yaml``, followed by the overrides given for ``keys`` (all when
+    ``None``): the source named in the app's error messages."""
+    wanted = tuple(keys) if keys is not None else None
+    given = [
+        o
+        for o in command_overrides()
+        if wanted is None or any(_under(override_key(o), k) for k in wanted)
+    ]
+    label = f"conf/{config_name}.yaml"
+    return f"{label} with overrides {' '.join(given)}" if given else label
+
+
+def _under(key: str, prefix: str) -> bool:
+    return key == prefix or key.startswith((f"{prefix}.", f"{prefix}@", f"{prefix}["))
+
+
+def compose_plain(config_name: str = "train", overrides: Iterable[str] = ()) -> dict:
+    """The plain composed ``conf/<config_name>.yaml`` with command-line style ``overrides``
+    (the user's folders first, as the commands see it), e.g. for notebooks and tests::
+
+        cfg = compose_plain("train", ["task=triple_peg", "train.episodes=10"])
+    """
+    from hydra import compose, initialize_config_dir
+
+    from mddpg.cli import register_run_resolvers
+
+    register_resolvers()
+    register_run_resolvers()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return to_plain(compose(config_name=config_name, overrides=list(overrides)))
 
 
 def to_plain(cfg: DictConfig) -> dict:

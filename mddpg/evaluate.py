@@ -22,13 +22,13 @@ from mddpg.runs.evaluation import (  # noqa: F401  (re-exported for users of mdd
     write_results,
     zero_policy,
 )
-from mddpg.schema import ConfigError, Int, Schema, validate
+from mddpg.schema import Int, Schema, validate
 
 
 class EvalAppSchema(Schema):
     """``conf/eval.yaml``."""
 
-    run: str | None
+    run: str
     episodes: Int = Field(ge=1)
     start: Literal["random", "robustness"]
     seed: Int
@@ -58,11 +58,8 @@ def main(cfg: Any) -> None:
 
     from mddpg.config import to_plain
 
-    app = validate(EvalAppSchema, to_plain(cfg), "conf/eval.yaml")
-    if not app.run:
-        raise ConfigError(
-            "conf/eval.yaml", "run", "missing; give the run folder, e.g. run=outputs/train/<time>"
-        )
+    app = validate(EvalAppSchema, to_plain(cfg), "conf/eval.yaml")  # run: checked by Hydra's
+    # run dir resolver (mddpg.cli), before any folder is made
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir)
 

@@ -116,20 +116,9 @@ def train(
 
 def config_sources(config_name: str = "train") -> dict[str, str]:
     """Labels naming the file each part of the config came from (for error messages)."""
-    from hydra.core.hydra_config import HydraConfig
+    from mddpg.config import app_source, group_source
 
-    from mddpg.config import group_source
-
-    label = f"conf/{config_name}.yaml"
-    if HydraConfig.initialized():
-        app_keys = ("seed", "resume", "agent", "train", "eval")
-        own = [
-            o
-            for o in HydraConfig.get().overrides.task
-            if o.lstrip("+~").split("=", 1)[0].split(".")[0] in app_keys
-        ]
-        if own:
-            label += " with overrides " + " ".join(own)
+    label = app_source(config_name, ("seed", "resume", "agent", "train", "eval"))
     return {
         "app": label,
         "task": group_source("task"),

@@ -21,6 +21,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from mddpg.exploration.param_noise import NORMALISATION_TYPES
+
 
 @dataclass
 class NetworkConfig:
@@ -101,16 +103,6 @@ class Critic(nn.Module):
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         h = torch.cat((self.state_branch(obs), self.action_branch(action)), dim=-1)
         return self.out(self.body(h))
-
-
-NORMALISATION_TYPES = (
-    nn.BatchNorm1d,
-    nn.BatchNorm2d,
-    nn.BatchNorm3d,
-    nn.SyncBatchNorm,
-    nn.LayerNorm,
-    nn.GroupNorm,
-)
 
 
 def is_normalisation(module: nn.Module) -> bool:

@@ -17,9 +17,9 @@ import numpy as np
 from omegaconf import DictConfig
 from pydantic import model_validator
 
-from mddpg.analysis.app import app_source, check_names
+from mddpg.analysis.app import check_names
 from mddpg.cli import hydra_app
-from mddpg.config import group_source, to_plain
+from mddpg.config import app_source, group_source, to_plain
 from mddpg.fuzzy import RuleSystem, load_rule_system
 from mddpg.schema import ConfigError, Invalid, Schema, describe, is_finite_number, validate
 

@@ -17,7 +17,6 @@ import pydantic
 from omegaconf import DictConfig
 from pydantic import model_validator
 
-from mddpg.analysis.app import app_source
 from mddpg.analysis.curves import (
     find_runs,
     load_metrics,
@@ -29,7 +28,7 @@ from mddpg.analysis.curves import (
     short_labels,
 )
 from mddpg.cli import hydra_app
-from mddpg.config import to_plain
+from mddpg.config import app_source, to_plain
 from mddpg.schema import Bool, ConfigError, Int, Invalid, Schema, validate
 
 FINAL_KEYS = ("steps", "return", "success")

@@ -21,10 +21,9 @@ import pydantic
 from omegaconf import DictConfig
 from pydantic import model_validator
 
-from mddpg.analysis.app import app_source, command_overrides, override_key
 from mddpg.analysis.traces import plot_traces
 from mddpg.cli import hydra_app
-from mddpg.config import group_source, to_plain
+from mddpg.config import app_source, command_overrides, group_source, override_key, to_plain
 from mddpg.schema import ConfigError, Int, Invalid, Num, Schema, describe, validate
 
 RUN_OWN_KEYS = ("task", "controller")

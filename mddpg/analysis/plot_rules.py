@@ -15,7 +15,7 @@ import numpy as np
 import pydantic
 from omegaconf import DictConfig
 
-from mddpg.analysis.app import app_source, check_names
+from mddpg.analysis.app import check_names
 from mddpg.analysis.rule_plots import (
     Surface,
     default_slices,
@@ -24,7 +24,7 @@ from mddpg.analysis.rule_plots import (
     surface_grid,
 )
 from mddpg.cli import hydra_app
-from mddpg.config import group_source, to_plain
+from mddpg.config import app_source, group_source, to_plain
 from mddpg.fuzzy import RuleSystem, load_rule_system
 from mddpg.schema import ConfigError, Int, Num, Schema, allowed_list, did_you_mean, validate
 

@@ -18,8 +18,8 @@ from torch import nn
 
 from mddpg.exploration.bounds import ParamNoiseBounds
 
-# normalisation layers, not perturbed (public classes; = mddpg.agent.networks.NORMALISATION_TYPES)
-_NORM_TYPES = (
+# normalisation layers: never perturbed (OpenAI baselines' rule); the agent's flat layout uses it
+NORMALISATION_TYPES = (
     nn.BatchNorm1d,
     nn.BatchNorm2d,
     nn.BatchNorm3d,
@@ -34,7 +34,7 @@ def _perturbable(module: nn.Module) -> list[torch.Tensor]:
     return [
         p
         for m in module.modules()
-        if not isinstance(m, _NORM_TYPES)
+        if not isinstance(m, NORMALISATION_TYPES)
         for p in m.parameters(recurse=False)
     ]
 

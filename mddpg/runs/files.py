@@ -194,6 +194,23 @@ def save_checkpoint(path: Path, state: Mapping[str, Any]) -> None:
     os.replace(tmp, path)
 
 
+def run_folder(value: Any, source: str, key: str) -> Path:
+    """``value`` as a run folder holding a checkpoint, or one :class:`ResumeError` naming
+    ``source`` and ``key`` (checked before Hydra creates any folder)."""
+    if not value:
+        raise ResumeError(source, key, "missing; give the run folder, e.g. outputs/train/<time>")
+    folder = Path(str(value))
+    if not (folder / CHECKPOINT).is_file():
+        raise ResumeError(
+            source,
+            key,
+            f"found '{value}': no {CHECKPOINT} there"
+            + ("" if folder.is_dir() else " (no such folder)")
+            + "; allowed: a run folder written by mddpg-train",
+        )
+    return folder
+
+
 def load_checkpoint(path: Path) -> dict[str, Any]:
     """Read a checkpoint written by :func:`save_checkpoint`."""
     import torch

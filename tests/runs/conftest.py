@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from hydra import compose, initialize_config_dir
 
-from mddpg.config import CONF_DIR, register_resolvers, to_plain
+from mddpg.config import compose_plain
 
 TINY = [
     "train.episodes=6",
@@ -22,12 +21,7 @@ TINY = [
 
 def composed(overrides: list[str]) -> dict:
     """The plain composed ``conf/train.yaml`` with ``overrides``."""
-    from mddpg.cli import register_run_resolvers
-
-    register_resolvers()
-    register_run_resolvers()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return to_plain(compose(config_name="train", overrides=overrides))
+    return compose_plain("train", overrides)
 
 
 @pytest.fixture

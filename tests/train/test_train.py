@@ -10,10 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
-from mddpg.cli import register_run_resolvers
-from mddpg.config import CONF_DIR, register_resolvers, to_plain
+from mddpg.config import compose_plain
 from mddpg.runs.compose import check_config
 from mddpg.runs.files import CHECKPOINT, ResumeError, load_checkpoint, resumed_config
 from mddpg.runs.loop import METRIC_COLUMNS, episode_seed
@@ -33,10 +31,7 @@ TINY = [
 
 
 def composed(overrides: list[str]) -> dict:
-    register_resolvers()
-    register_run_resolvers()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return to_plain(compose(config_name="train", overrides=overrides))
+    return compose_plain("train", overrides)
 
 
 def read_metrics(path: Path) -> list[dict]:
