@@ -46,7 +46,7 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         if group and options:
             import sys
 
-            given = [a for a in sys.argv[1:] if "=" in a and a.endswith(f"{name}")]
+            given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
             return (
                 f"{given[0] if given else f'{group}={name}'}: no such option; allowed: "
                 f"{', '.join(options)}"
@@ -68,15 +68,38 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         last = key.rsplit(".", 1)[-1]
         allowed = _schema_keys(schema, key)
         if "not in struct" in str(cause) or "Could not override" in str(exc):
-            tail = (
-                f"; allowed: {', '.join(allowed)}{did_you_mean(last, allowed)}" if allowed else ""
+            if allowed:
+                return f"{key}: unknown key; allowed: {', '.join(allowed)}" + did_you_mean(
+                    last, allowed
+                )
+            return (
+                f"{key}: not in the composed config (its file does not set it); to add a key "
+                f"the file leaves out, use +{key}=<value>"
             )
-            return f"{key}: unknown key{tail}"
+        merge = re.search(r"Cannot merge (\w+)Config with (\w+)Config", str(cause))
+        if merge:
+            found, wanted = (
+                ("a list", "a mapping") if merge[1] == "Dict" else ("a mapping", "a list")
+            )
+            return (
+                f"{key}: found {found} where the file has {wanted}; allowed: {wanted} (an "
+                "override keeps the file's shape: edit a copy of the file for another shape)"
+            )
         return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
     yaml_error = _yaml_cause(exc)
     if yaml_error is not None:
         return yaml_error
     return _first_line(str(exc))
+
+
+def _chooses(arg: str, group: str, name: str) -> bool:
+    """Whether the command-line ``arg`` picks ``name`` in ``group`` (``task=x``,
+    ``rules/reward@reward_rules=x``, ``rules=reward/x``)."""
+    if "=" not in arg:
+        return False
+    key, value = arg.split("=", 1)
+    key = key.lstrip("+~").split("@")[0]
+    return (key == group and value == name) or f"{key}/{value}" == f"{group}/{name}"
 
 
 def _config_error_cause(exc: BaseException) -> ConfigError | None:

@@ -29,6 +29,7 @@ from mddpg.runs.files import (
     load_checkpoint,
     restore,
     resumed_config,
+    run_folder,
     save_checkpoint,
 )
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule, train_loop
@@ -165,7 +166,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
     resume_state = None
     sources = config_sources()
     if plain.get("resume"):
-        run_dir = Path(plain["resume"])
+        run_dir = run_folder(plain["resume"], "resume", "")
         resume_state = load_checkpoint(run_dir / CHECKPOINT)
         given = [o.lstrip("+~").split("=", 1)[0] for o in hc.overrides.task]
         plain = resumed_config(resume_state["config"], plain, given)

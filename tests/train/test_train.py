@@ -196,6 +196,10 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         (["agent.tau=nan"], "agent.tau: found the number nan; allowed: a finite number"),
         (["controller.step_limit.translation=nan"], "step_limit.translation"),
         (["~controller.kp"], "kp: missing key"),
+        (["task="], "task=: no such option; allowed: dual_peg,"),
+        (["task.contact=[1,2]"], "task.contact: found a list where the file has a mapping"),
+        (["reward_rules.sets.reward.scale=0"], "use +reward_rules.sets.reward.scale=<value>"),
+        (["resume=123"], "resume: found '123': no checkpoint.pt there (no such folder)"),
     ],
 )
 def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message: str) -> None:
