@@ -143,7 +143,7 @@ def config_summary(tables: Tables, choices: Mapping[str, str] | None = None) -> 
             f"rules: reward={choices.get('rules/reward@reward_rules', '?')}"
             f" controller={choices.get('rules/controller@controller', '?')}"
             f" exploration={choices.get('rules/exploration@exploration_rules', '?')}",
-            f"controller: kp={list(c.kp)} f_ref={list(c.f_ref)} b={c.b}",
+            f"controller: mode={c.mode} kp={list(c.kp)} f_ref={list(c.f_ref)} b={c.b}",
             f"schedule: {t.episodes} episodes, {t.updates} updates every {t.updates_every}"
             f" episode(s), batch {a.batch_size}, replay {a.replay_size}",
             f"agent: actor {list(a.actor_hidden)}, critic state {a.critic_state_width} +"

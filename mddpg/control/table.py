@@ -6,6 +6,18 @@ Shape (Eq. 2 axis order; units in brackets)::
     f_ref: {x, y, z [N], rx, ry, rz [Nm]}          # on the pegs: z > 0 pushes into the hole
     b: [-]                                         # the policy's revision a lies in [-b, b]^6
     step_limit: {translation [mm], rotation [deg]} # clamp of the executed motion per step
+    mode: multiplicative | residual | direct       # how a is composed (default multiplicative)
+    residual_scale: {x, y, z [mm], rx, ry, rz [deg]} or null   # c, per unit of a, > 0
+
+The executed pose increment per ``mode`` (then clamped to ``step_limit`` in every mode):
+
+- ``multiplicative`` (Eq. 7, the paper): ``a_bar = a_e * a + a_e``;
+- ``residual`` (ours; residual RL): ``a_bar = a_e + c * a``;
+- ``direct`` (ours): ``a_bar = c * a``; ``kp`` and ``f_ref`` only give ``a_e`` for
+  ``info["expert_action"]`` (what the P controller alone would execute).
+
+``residual_scale`` is required by ``residual`` and ``direct``; ``multiplicative`` ignores it (the
+shipped tables carry it so that ``controller.mode=residual`` works from the command line).
 
 A table is checked by :class:`ControllerSchema` (:mod:`mddpg.schema`): a mistake raises one
 :class:`ControllerConfigError` line naming the file, the key, what was found and what is allowed.
@@ -16,7 +28,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -24,6 +36,7 @@ from mddpg.schema import ConfigError, Invalid, Num, Schema, describe, read_yaml,
 
 __all__ = [
     "AXES",
+    "MODES",
     "ControllerConfigError",
     "ControllerSchema",
     "ControllerTable",
@@ -31,6 +44,7 @@ __all__ = [
 ]
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
+MODES = ("multiplicative", "residual", "direct")  # how the policy's output a is composed
 
 Gain = Annotated[Num, Field(ge=0)]  # a negative gain pushes harder the harder the peg presses
 Pos = Annotated[Num, Field(gt=0)]
@@ -69,6 +83,17 @@ class StepLimitSchema(Schema):
     rotation: Pos
 
 
+class ScaleSchema(Schema):
+    """``residual_scale``: c per axis, mm (x, y, z) and deg (rx, ry, rz) per unit of ``a``."""
+
+    x: Pos
+    y: Pos
+    z: Pos
+    rx: Pos
+    ry: Pos
+    rz: Pos
+
+
 class ControllerSchema(Schema):
     """A whole controller table."""
 
@@ -77,16 +102,33 @@ class ControllerSchema(Schema):
     f_ref: ReferenceSchema
     b: Pos
     step_limit: StepLimitSchema
+    mode: Literal["multiplicative", "residual", "direct"] = "multiplicative"
+    residual_scale: ScaleSchema | None = None
 
     @model_validator(mode="after")
     def _check(self) -> ControllerSchema:
-        # the executed z motion is a_e_z (1 + a) with a_e_z = kp_z (F_z - f_ref_z): a free peg
-        # (F = 0) descends only if both are positive, whatever the policy does
-        if self.kp.z == 0.0:
+        if self.mode != "multiplicative" and self.residual_scale is None:
+            form = "a_e + c * a" if self.mode == "residual" else "c * a"
             raise Invalid(
-                "kp.z",
-                "found the number 0.0; allowed: a number > 0 (with kp.z = 0 neither the "
-                "controller nor the policy can move the pegs along z: a_bar_z = a_e_z (1 + a) = 0)",
+                "residual_scale",
+                f"found nothing (null) with mode '{self.mode}'; allowed: a mapping {{x, y, z, rx, "
+                f"ry, rz}} of numbers > 0, the mm and deg of motion per unit of a "
+                f"(mode '{self.mode}' executes a_bar = {form})",
+            )
+        if self.mode == "direct":
+            self._check_direct_range()
+            return self  # kp and f_ref only give the expert estimate a_e: any values do
+        # the zero action runs the P controller: a_e_z = kp_z (F_z - f_ref_z) must move a free
+        # peg (F = 0) down, so both must be positive
+        if self.kp.z == 0.0:
+            why = (
+                "neither the controller nor the policy can move the pegs along z: "
+                "a_bar_z = a_e_z (1 + a) = 0"
+                if self.mode == "multiplicative"
+                else "the P controller, which the zero action runs, does not move the pegs along z"
+            )
+            raise Invalid(
+                "kp.z", f"found the number 0.0; allowed: a number > 0 (with kp.z = 0 {why})"
             )
         if self.f_ref.z <= 0.0:
             raise Invalid(
@@ -96,6 +138,25 @@ class ControllerSchema(Schema):
                 "descend; the authors' code writes -100 N in its own signs)",
             )
         return self
+
+    def _check_direct_range(self) -> None:
+        """Direct mode: ``b * c`` within the step limit, else part of ``[-b, b]`` is clamped to
+        one motion (a flat, useless stretch of the policy's range)."""
+        assert self.residual_scale is not None
+        for axis in AXES:
+            c = getattr(self.residual_scale, axis)
+            rot = axis.startswith("r")
+            unit = "deg" if rot else "mm"
+            lim = self.step_limit.rotation if rot else self.step_limit.translation
+            if self.b * c > lim * (1 + 1e-12):
+                raise Invalid(
+                    f"residual_scale.{axis}",
+                    f"found {describe(c)}; allowed: a number <= {lim / self.b:.6g} "
+                    f"(step_limit / b) with mode 'direct': a_bar = c * a with |a| <= b = "
+                    f"{self.b:g} reaches {self.b * c:.6g} {unit}, beyond the step limit of "
+                    f"{lim:g} {unit}, so part of the policy's range would all be clamped to one "
+                    "motion; raise step_limit or lower the scale",
+                )
 
 
 @dataclass(frozen=True)
@@ -108,6 +169,8 @@ class ControllerTable:
     b: float
     step_translation: float  # mm
     step_rotation: float  # deg
+    mode: str = "multiplicative"  # one of MODES
+    residual_scale: tuple[float, ...] | None = None  # c, mm and deg per unit of a; or None
 
 
 def load_controller(
@@ -152,4 +215,8 @@ def load_controller(
         b=spec.b,
         step_translation=limit.translation,
         step_rotation=limit.rotation,
+        mode=spec.mode,
+        residual_scale=None
+        if spec.residual_scale is None
+        else tuple(getattr(spec.residual_scale, a) for a in AXES),
     )

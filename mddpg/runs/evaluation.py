@@ -189,6 +189,15 @@ def write_results(
     return [episodes, summary, figure]
 
 
+def p_controller_env(env: Any) -> Any:
+    """``env`` itself where its zero action is the P controller alone (Eq. 7 and the residual
+    mode); for a ``direct`` action map, the same task and reward with the P controller's map."""
+    amap = env.action_map
+    if getattr(amap, "mode", "multiplicative") != "direct":
+        return env
+    return type(env)(env.task, amap.p_controller(), env.reward_fn)
+
+
 def compare_with_p_controller(
     parts: Any,
     episodes: int,
@@ -206,8 +215,11 @@ def compare_with_p_controller(
     def trained(obs: np.ndarray) -> np.ndarray:
         return agent.act(norm(obs))
 
-    results = evaluate_policies(
-        parts.env, {"mddpg": trained, "p_controller": zero_policy}, episodes, seed, start
+    results = evaluate_policies(parts.env, {"mddpg": trained}, episodes, seed, start)
+    results.update(
+        evaluate_policies(
+            p_controller_env(parts.env), {"p_controller": zero_policy}, episodes, seed, start
+        )  # fmt: skip
     )
     title = f"{run_name or out_dir.name}: {task.name}, start={start}"
     plot = {

@@ -20,3 +20,13 @@ b: 0.2            # the code uses the paper's b
 step_limit:
   translation: 3.0   # mm
   rotation: 0.5      # deg
+
+# How the policy's output a is composed (see paper_sim.yaml): the code uses Eq. 7.
+mode: multiplicative
+residual_scale:   # c: mm and deg per unit of a; unused by multiplicative. Our choice (b = 0.2):
+  x: 0.25         # +-0.05 mm per step
+  y: 0.25
+  z: 7.5          # +-1.5 mm = the free descent Kp_z F_ref: stop it or double it
+  rx: 0.5         # +-0.1 deg per step
+  ry: 0.5
+  rz: 0.5

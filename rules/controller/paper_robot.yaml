@@ -18,3 +18,14 @@ b: 0.2            # Section VI-B
 step_limit:       # our choice: small motions on real hardware
   translation: 1.5   # mm
   rotation: 0.2      # deg
+
+# How the policy's output a is composed (see paper_sim.yaml): multiplicative (Eq. 7, the paper),
+# residual (a_bar = a_e + c * a) or direct (a_bar = c * a); ours except Eq. 7.
+mode: multiplicative
+residual_scale:   # c: mm and deg per unit of a; unused by multiplicative. Our choice (b = 0.2):
+  x: 0.25         # +-0.05 mm per step: the robustness start's 0.1 mm Y shift in two steps
+  y: 0.25
+  z: 5.0          # +-1 mm, about the free descent Kp_z F_ref = 1.05 mm: stop it or double it
+  rx: 0.5         # +-0.1 deg per step (within the 0.2 deg step limit): 1.0 deg in ten steps
+  ry: 0.5
+  rz: 0.5

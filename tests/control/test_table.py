@@ -4,7 +4,7 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-from mddpg.control import AXES, ControllerConfigError, load_controller
+from mddpg.control import AXES, MODES, ControllerConfigError, load_controller
 from mddpg.resources import find_file
 from mddpg.schema import ConfigError
 
@@ -129,3 +129,135 @@ def test_lookup_user_folder_first_and_not_found(tmp_path, monkeypatch):
 def test_zero_lateral_gains_and_references_are_allowed():
     t = load_controller(with_("kp.x", 0.0))
     assert t.kp[0] == 0.0 and t.f_ref == (0.0, 0.0, 100.0, 0.0, 0.0, 0.0)
+
+
+# ---------------------------------------------------------------- mode and residual_scale
+SCALE = {"x": 0.25, "y": 0.25, "z": 4.0, "rx": 0.5, "ry": 0.5, "rz": 0.5}
+
+
+def moded(mode, scale=SCALE, **changes) -> dict:
+    raw = yaml.safe_load(yaml.safe_dump(GOOD))
+    raw["mode"] = mode
+    if scale is not KeyError:
+        raw["residual_scale"] = yaml.safe_load(yaml.safe_dump(scale))  # a copy
+    for dotted, value in changes.items():
+        node, parts = raw, dotted.split("__")
+        for p in parts[:-1]:
+            node = node[p]
+        node[parts[-1]] = value
+    return raw
+
+
+def test_mode_defaults_to_multiplicative_and_scale_is_optional_there():
+    t = load_controller(GOOD)
+    assert t.mode == "multiplicative" and t.residual_scale is None
+    assert load_controller(moded("multiplicative", None)).residual_scale is None
+    t = load_controller(moded("multiplicative"))  # given but unused (ignored, no warning)
+    assert t.mode == "multiplicative" and t.residual_scale == (0.25, 0.25, 4.0, 0.5, 0.5, 0.5)
+    r = load_controller(moded("residual"))
+    assert r.mode == "residual" and r.residual_scale[2] == 4.0
+
+
+def test_shipped_tables_carry_both_keys_and_accept_every_mode():
+    for name in ("paper_sim", "paper_robot", "authors_code"):
+        raw = yaml.safe_load(find_file("rules/controller", name).read_text())
+        assert raw["mode"] == "multiplicative" and set(raw["residual_scale"]) == set(AXES)
+        for mode in MODES:  # what `controller.mode=<mode>` gives
+            t = load_controller({**raw, "mode": mode}, source=name)
+            assert t.mode == mode and t.residual_scale is not None
+
+
+@pytest.mark.parametrize("mode", ["residual", "direct"])
+@pytest.mark.parametrize("scale", [None, KeyError])
+def test_residual_and_direct_need_a_scale(mode, scale):
+    message = error_of(moded(mode, scale), source="c.yaml")
+    assert message.startswith(
+        f"c.yaml: residual_scale: found nothing (null) with mode '{mode}'; allowed: a mapping "
+        "{x, y, z, rx, ry, rz} of numbers > 0"
+    ), message
+    assert ("a_bar = a_e + c * a" if mode == "residual" else "a_bar = c * a") in message
+
+
+def test_unknown_mode_did_you_mean():
+    message = error_of(moded("residul"), source="c.yaml")
+    assert message == (
+        "c.yaml: mode: found the text 'residul'; allowed: multiplicative | residual | direct "
+        "(did you mean 'residual'?)"
+    )
+    assert "found the number 1; allowed: multiplicative | residual | direct" in error_of(
+        moded(1), source="c.yaml"
+    )
+
+
+@pytest.mark.parametrize(
+    ("axis", "value", "found", "allowed"),
+    [
+        ("z", 0.0, "the number 0.0", "a number > 0"),
+        ("x", -0.1, "the number -0.1", "a number > 0"),
+        ("rz", NAN, "nan", "a finite number"),
+        ("ry", INF, "inf", "a finite number"),
+        ("y", "0.2", "the text '0.2'", "a number"),
+        ("rx", None, "nothing (null)", "a number"),
+    ],
+)
+def test_bad_scale_value(axis, value, found, allowed):
+    for mode in ("residual", "multiplicative"):  # checked even where it is unused
+        message = error_of(moded(mode, {**SCALE, axis: value}), source="c.yaml")
+        assert message.startswith(f"c.yaml: residual_scale.{axis}: found "), message
+        assert found in message.split("allowed:")[0]
+        assert message.split("allowed: ")[1].startswith(allowed)
+
+
+def test_scale_keys_missing_or_unknown():
+    partial = {k: v for k, v in SCALE.items() if k != "rz"}
+    assert error_of(moded("residual", partial), source="c.yaml") == (
+        "c.yaml: residual_scale.rz: missing key"
+    )
+    message = error_of(moded("residual", {**SCALE, "zz": 1.0}), source="c.yaml")
+    assert message.startswith("c.yaml: residual_scale.zz: unknown key; allowed: x, y, z, rx")
+    assert message.endswith("(did you mean 'z'?)")
+    assert error_of(moded("residual", [1.0] * 6), source="c.yaml") == (
+        "c.yaml: residual_scale: found a list of 6; allowed: a mapping"
+    )
+
+
+def test_direct_scale_must_stay_within_the_step_limit():
+    # GOOD: b = 0.2, step limits 1 mm and 1 deg -> c <= 5
+    assert load_controller(moded("direct", {**SCALE, "z": 5.0})).residual_scale[2] == 5.0
+    message = error_of(moded("direct", {**SCALE, "z": 6.0}), source="c.yaml")
+    assert message.startswith(
+        "c.yaml: residual_scale.z: found the number 6.0; allowed: a number <= 5 (step_limit / b)"
+    ), message
+    assert "reaches 1.2 mm, beyond the step limit of 1 mm" in message
+    message = error_of(moded("direct", {**SCALE, "rx": 7.5}), source="c.yaml")
+    assert "residual_scale.rx: found the number 7.5" in message and "1.5 deg" in message
+    # residual mode: a_e + c a may exceed the clamp either way; not refused
+    assert load_controller(moded("residual", {**SCALE, "z": 6.0})).residual_scale[2] == 6.0
+
+
+def test_direct_mode_does_not_need_a_descending_p_controller():
+    t = load_controller(moded("direct", kp__z=0.0, f_ref__z=-5.0))
+    assert t.kp[2] == 0.0 and t.f_ref[2] == -5.0
+    message = error_of(moded("residual", kp__z=0.0), source="c.yaml")
+    assert message.startswith("c.yaml: kp.z: found the number 0.0; allowed: a number > 0")
+    assert "the P controller, which the zero action runs, does not move the pegs" in message
+    assert "with f_ref.z <= 0 a free peg does not descend" in error_of(
+        moded("residual", f_ref__z=0.0), source="c.yaml"
+    )
+
+
+def test_hydra_overrides_of_mode_and_scale():
+    from hydra import compose, initialize_config_dir
+
+    conf = find_file("rules/controller", "paper_sim").parents[2] / "conf"
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        cfg = compose(
+            "train", overrides=["controller.mode=residual", "controller.residual_scale.x=0.5"]
+        )
+        t = load_controller(cfg.controller, source="rules/controller/paper_sim.yaml")
+        assert t.mode == "residual" and t.residual_scale[:2] == (0.5, 0.25)
+        cfg = compose(
+            "train", overrides=["controller.mode=direct", "controller.residual_scale=null"]
+        )
+        message = error_of(cfg.controller, source="rules/controller/paper_sim.yaml")
+        assert message.startswith("rules/controller/paper_sim.yaml: residual_scale: found nothing")
