@@ -5,7 +5,8 @@
 # _forces.png.
 run: null
 episodes: 50
-start: random            # random | robustness
+start: random            # random | robustness | search | exact (with pose)
+pose: null               # for start=exact: [Px, Py, Pz, Ox, Oy, Oz] (mm, deg)
 seed: 12345
 
 hydra:

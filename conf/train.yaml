@@ -45,7 +45,8 @@ train:
 
 eval:
   episodes: 50               # the paper's test runs
-  start: random              # random | robustness
+  start: random              # random | robustness | search | exact (with pose)
+  pose: null                 # for start=exact: [Px, Py, Pz, Ox, Oy, Oz] (mm, deg)
   seed: 12345                # start poses and noise of the final comparison
 
 hydra:

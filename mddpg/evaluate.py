@@ -8,11 +8,12 @@ Both run from the same start poses (episode ``i`` from ``reset(seed=seed + i)``)
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from mddpg.cli import hydra_app
+from mddpg.runs.compose import StartName, check_start_pose
 from mddpg.runs.evaluation import (  # noqa: F401  (re-exported for users of mddpg.evaluate)
     EpisodeTrace,
     evaluate_policies,
@@ -22,7 +23,7 @@ from mddpg.runs.evaluation import (  # noqa: F401  (re-exported for users of mdd
     write_results,
     zero_policy,
 )
-from mddpg.schema import Int, Schema, validate
+from mddpg.schema import Int, Num, Schema, validate
 
 
 class EvalAppSchema(Schema):
@@ -30,11 +31,18 @@ class EvalAppSchema(Schema):
 
     run: str
     episodes: Int = Field(ge=1)
-    start: Literal["random", "robustness"]
+    start: StartName
     seed: Int
+    pose: list[Num] | None = None
+
+    @model_validator(mode="after")
+    def _pose(self) -> EvalAppSchema:
+        return check_start_pose(self)
 
 
-def evaluate_run(run_dir: Path, episodes: int, start: str, seed: int, out_dir: Path) -> Any:
+def evaluate_run(
+    run_dir: Path, episodes: int, start: str, seed: int, out_dir: Path, pose: Any = None
+) -> Any:
     """Rebuild ``run_dir``'s parts from its checkpoint (weights restored) and compare."""
     from mddpg.runs.compose import build
     from mddpg.runs.evaluation import compare_with_p_controller
@@ -45,7 +53,7 @@ def evaluate_run(run_dir: Path, episodes: int, start: str, seed: int, out_dir: P
     parts = build(saved, {"app": f"{run_dir / CHECKPOINT} (the run's config)"})
     restore(parts, state)
     summaries = compare_with_p_controller(
-        parts, episodes, seed, start, out_dir, prefix=f"eval_{start}", run_name=run_dir.name
+        parts, episodes, seed, start, out_dir, f"eval_{start}", run_dir.name, pose
     )
     print(f"trained for {state['episode']} episodes; wrote results to {out_dir}")
     return summaries
@@ -61,7 +69,7 @@ def main(cfg: Any) -> None:
     app = validate(EvalAppSchema, to_plain(cfg), "conf/eval.yaml")  # run: checked by Hydra's
     # run dir resolver (mddpg.cli), before any folder is made
     out_dir = Path(HydraConfig.get().runtime.output_dir)
-    evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir)
+    evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir, app.pose)
 
 
 if __name__ == "__main__":

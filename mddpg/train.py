@@ -111,7 +111,7 @@ def train(
 
     ev = cfg["eval"]
     return compare_with_p_controller(
-        parts, int(ev["episodes"]), int(ev["seed"]), str(ev["start"]), out_dir, "eval"
+        parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", pose=ev.get("pose")
     )
 
 

@@ -36,6 +36,16 @@ start:
     depth: 0.1                               # ...coaxial, tips 0.1 mm in (our choice), then
     rotate_z: 1.0                            # rotate 1.0 deg about base Z
     shift_y: 0.1                             # shift 0.1 mm along Y
+    after: coaxial                           # from the coaxial pose (our sim choice) | search (the paper)
+    pivot: null                              # [x, y] base frame (mm) to rotate about; null: O'
+  search:                                    # Section VI-A, start.mode search (and after: search)
+    height: 0.5                              # tips start this far above the top faces (mm)
+    xy: 0.1                                  # approach position error U(-xy, xy) mm
+    angles: [0.05, 0.05, 0.05]               # approach orientation error, deg
+    step: 0.06                               # descent per step (mm), Section VI-A
+    noise: [0.005, 0.005, 0.005, 0.002, 0.002, 0.002]   # constant per search (mm, deg): our choice
+    force_range: [1.0, 50.0]                 # stop at max |F| >= 1 N; keep if <= 50 N: our choice
+    max_steps: 200
 bounds:                                      # normalisation of [P, O, F, M] to [-1, 1]
   low:  [-2.0, -2.0, 115.0, -2.0, -2.0, -2.0, -100.0, -100.0, -100.0, -10.0, -10.0, -10.0]
   high: [ 2.0,  2.0, 165.0,  2.0,  2.0,  2.0,  100.0,  100.0,  100.0,  10.0,  10.0,  10.0]

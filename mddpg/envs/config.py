@@ -17,9 +17,12 @@ Shape (units in brackets)::
     noise:  {sensor: {kind: additive|multiplicative|none, force [N or -], moment [Nm or -]},
              action: {translation [mm], rotation [deg]}, force_z_clip: [lo, hi] [N] | null}
     episode: {goal_depth [mm], k_max, max_force [N], max_moment [Nm]}
-    start:  {mode: random|robustness|exact, xy [mm], depth: [lo, hi] [mm], angles: [ax, ay, az]
-             [deg], min_force [N], max_tries, pose: [6] | null,
-             robustness: {depth [mm], rotate_z [deg], shift_y [mm]}}
+    start:  {mode: random|robustness|exact|search, xy [mm], depth: [lo, hi] [mm], angles:
+             [ax, ay, az] [deg], min_force [N], max_tries, pose: [6] | null,
+             robustness: {depth [mm], rotate_z [deg], shift_y [mm], after: coaxial|search,
+                          pivot: [x, y] [mm, base frame] | null (the tool point)},
+             search: {height [mm], xy [mm], angles: [3] [deg], step [mm], noise: [6]
+                      [mm, deg per step], force_range: [lo, hi] [N], max_steps} | null}
     bounds: {low: [12], high: [12]}   # normalisation of [P, O, F, M]
 
 ``diameter`` and ``length`` take one number for all pegs or a list with one per peg.
@@ -60,7 +63,7 @@ __all__ = [
     "load_task",
 ]
 
-StartMode = Literal["random", "robustness", "exact"]
+StartMode = Literal["random", "robustness", "exact", "search"]
 START_MODES: tuple[str, ...] = typing.get_args(StartMode)
 
 
@@ -236,11 +239,49 @@ class EpisodeSchema(Schema):
 
 
 class RobustnessSchema(Schema):
-    """``start.robustness`` (Section VI-B): coaxial depth (mm), then rotate (deg) and shift (mm)."""
+    """``start.robustness`` (Section VI-B): from a coaxial pose ``depth`` mm in (``after:
+    coaxial``, default) or from a search-phase start (``after: search``, the paper's literal
+    protocol), rotate ``rotate_z`` deg about base Z through ``pivot`` (base-frame [x, y] mm;
+    null: the tool point O') and shift ``shift_y`` mm along base Y."""
 
     depth: NonNeg
     rotate_z: Num
     shift_y: Num
+    after: Literal["coaxial", "search"] = "coaxial"
+    pivot: Annotated[tuple[Num, Num], _exactly(2, "[x, y] (mm)")] | None = None
+
+
+class SearchSchema(Schema):
+    """``start.search`` (Section VI-A): the search phase before an episode. From an approach pose
+    with the tips ``height`` mm above the top faces, positional error ``U(-xy, xy)`` mm and
+    orientation error ``U(-angles, angles)`` deg, the pegs descend ``step`` mm per step plus a
+    constant noise drawn once per search, ``U(-noise, noise)`` per action component (mm, deg per
+    step), until the noise-free max |F| reaches ``force_range[0]``; the start is kept when it is
+    at most ``force_range[1]`` (and the moments below the limit), else the search is redrawn.
+    ``max_steps`` bounds one search."""
+
+    height: NonNeg
+    xy: NonNeg
+    angles: Annotated[tuple[NonNeg, NonNeg, NonNeg], _exactly(3, "[ax, ay, az] (deg)")]
+    step: Annotated[Num, Field(gt=0)]
+    noise: Annotated[
+        tuple[NonNeg, NonNeg, NonNeg, NonNeg, NonNeg, NonNeg], _exactly(6, "[x, y, z, rx, ry, rz]")
+    ]
+    force_range: Annotated[tuple[Annotated[Num, Field(gt=0)], Num], _exactly(2, "[lo, hi] (N)")]
+    max_steps: Annotated[Int, Field(ge=1)]
+
+    @model_validator(mode="after")
+    def _check(self) -> SearchSchema:
+        lo, hi = self.force_range
+        if not lo < hi:
+            raise Invalid("force_range", f"found {show(self.force_range)}; allowed: lo < hi (N)")
+        if self.noise[2] >= self.step:
+            raise Invalid(
+                "noise[2]",
+                f"found {describe(self.noise[2])}; allowed: a number < step = {self.step:g} (else "
+                "a search can move up instead of down)",
+            )
+        return self
 
 
 class StartSchema(Schema):
@@ -254,9 +295,17 @@ class StartSchema(Schema):
     max_tries: Annotated[Int, Field(ge=1)]
     pose: Pose | None = None
     robustness: RobustnessSchema
+    search: SearchSchema | None = None
 
     @model_validator(mode="after")
     def _check(self) -> StartSchema:
+        if self.search is None and (self.mode == "search" or self.robustness.after == "search"):
+            key = "mode" if self.mode == "search" else "robustness.after"
+            raise Invalid(
+                "search",
+                f"found nothing (null), but start.{key} is 'search'; allowed: a mapping "
+                "{height, xy, angles, step, noise, force_range, max_steps}",
+            )
         if self.depth[0] > self.depth[1]:
             raise Invalid("depth", f"found {show(self.depth)}; allowed: [lo, hi] with lo <= hi")
         if self.mode == "exact" and self.pose is None:
@@ -369,6 +418,12 @@ class TaskSchema(Schema):
                 f"found {describe(st.min_force)}; allowed: a number < episode.max_force = "
                 f"{ep.max_force:g} (a start must be in contact and within the force limit)",
             )
+        if st.search is not None and st.search.force_range[1] >= ep.max_force:
+            raise Invalid(
+                "start.search.force_range",
+                f"found {show(st.search.force_range)}; allowed: hi < episode.max_force = "
+                f"{ep.max_force:g} (a search must stop within the force limit)",
+            )
         return self
 
     def _check_holes_apart(self, dh: tuple[float, ...]) -> None:
@@ -446,6 +501,9 @@ class TaskConfig:
     obs_high: tuple[float, ...]
     source: str = field(default="<task>", compare=False)
     spec: TaskSchema | None = field(default=None, compare=False, repr=False)
+    start_search: SearchSchema | None = None
+    robust_after: str = "coaxial"
+    robust_pivot: tuple[float, float] | None = None
 
     @property
     def n_pegs(self) -> int:
@@ -495,6 +553,9 @@ class TaskConfig:
             obs_high=s.bounds.high,
             source=source,
             spec=s,
+            start_search=st.search,
+            robust_after=st.robustness.after,
+            robust_pivot=st.robustness.pivot,
         )
 
 

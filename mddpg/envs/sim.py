@@ -195,11 +195,14 @@ def sample_start(
     mode, p = check_start_option(task, mode, pose)
     if p is not None:
         return np.tile(np.array(p, dtype=float), (n, 1))
+    if mode == "search":
+        return search_starts(task, geom, rng, n)
     if mode == "robustness":
-        p = np.array(task.nominal_pose(task.robust_depth))
-        p[1] += task.robust_shift_y
-        p[5] += task.robust_rotate_z
-        return np.tile(p, (n, 1))
+        if task.robust_after == "search":
+            base = search_starts(task, geom, rng, n)
+        else:
+            base = np.tile(np.array(task.nominal_pose(task.robust_depth)), (n, 1))
+        return perturbed_start(task, base)
     out = np.empty((n, 6))
     todo = np.arange(n)
     lim = np.array([task.start_xy, task.start_xy, 0.0, *task.start_angles])
@@ -208,12 +211,7 @@ def sample_start(
         m = todo.size
         p = base + rng.uniform(-1.0, 1.0, size=(m, 6)) * lim
         p[:, 2] -= rng.uniform(task.start_depth[0], task.start_depth[1], size=m)
-        if m == 1:  # one environment: the scalar path is ~10x faster and gives the same values
-            fm = np.array([forces_one(geom, p[0].tolist())[0]])
-        else:
-            fm, _ = forces_batch(geom, p)
-        f = np.abs(fm[:, :3]).max(axis=1)
-        mm = np.abs(fm[:, 3:]).max(axis=1)
+        f, mm = _noise_free(geom, p)
         ok = (f >= task.start_min_force) & (f < task.max_force) & (mm < task.max_moment)
         out[todo[ok]] = p[ok]
         todo = todo[~ok]
@@ -230,6 +228,76 @@ def sample_start(
         f"{show(t.start_angles)} deg; allowed: ranges that reach contact (widen start.xy, "
         "start.depth or start.angles, lower start.min_force or raise start.max_tries)",
     )
+
+
+def _noise_free(geom: Geometry, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """max |F| (N) and max |M| (Nm) per pose of ``p`` (m, 6), noise-free."""
+    if len(p) == 1:  # one environment: the scalar path is ~10x faster and gives the same values
+        fm = np.array([forces_one(geom, p[0].tolist())[0]])
+    else:
+        fm, _ = forces_batch(geom, p)
+    return np.abs(fm[:, :3]).max(axis=1), np.abs(fm[:, 3:]).max(axis=1)
+
+
+def search_starts(task: TaskConfig, geom: Geometry, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Start poses (n, 6) found by the search phase of Section VI-A (``start.search``): from an
+    approach pose above the holes with a positional and orientation error, descend ``step`` mm
+    per step plus a constant noise drawn once per search, until the noise-free max |F| reaches
+    ``force_range[0]``; keep the pose if max |F| <= ``force_range[1]`` and max |M| is below the
+    moment limit, else search again (at most ``start.max_tries`` rounds)."""
+    s = task.start_search
+    if s is None:  # the schema requires start.search for this mode; a TaskConfig built by hand
+        raise TaskConfigError(task.source, "start.search", "missing; the search start needs it")
+    lo, hi = s.force_range
+    err = np.array([s.xy, s.xy, 0.0, *s.angles])
+    amp = np.array(s.noise)
+    base = np.array(task.nominal_pose(-s.height))
+    out = np.empty((n, 6))
+    todo = np.arange(n)
+    for _ in range(task.start_max_tries):
+        m = todo.size
+        p = base + rng.uniform(-1.0, 1.0, size=(m, 6)) * err
+        step = rng.uniform(-1.0, 1.0, size=(m, 6)) * amp
+        step[:, 2] -= s.step
+        searching = np.ones(m, dtype=bool)
+        found = np.zeros(m, dtype=bool)
+        for _k in range(s.max_steps):
+            idx = np.flatnonzero(searching)
+            if idx.size == 0:
+                break
+            p[idx] += step[idx]
+            f, mom = _noise_free(geom, p[idx])
+            hit = f >= lo
+            found[idx[hit & (f <= hi) & (mom < task.max_moment)]] = True
+            searching[idx[hit]] = False  # stopped: kept if in range, else searched again
+        out[todo[found]] = p[found]
+        todo = todo[~found]
+        if todo.size == 0:
+            return out
+    raise TaskConfigError(
+        task.source,
+        "start.search",
+        f"no search reached contact within force_range = {show(s.force_range)} N in "
+        f"max_steps = {s.max_steps} steps of {s.step:g} mm from height = {s.height:g} mm, in "
+        f"start.max_tries = {task.start_max_tries} rounds; allowed: a search that reaches "
+        "contact (raise max_steps or force_range[1], lower height or the noise)",
+    )
+
+
+def perturbed_start(task: TaskConfig, base: np.ndarray) -> np.ndarray:
+    """The robustness perturbation of Section VI-B applied to start poses ``base`` (n, 6):
+    rotate ``rotate_z`` deg about base Z through ``pivot`` (the tool point when null), then
+    shift ``shift_y`` mm along base Y."""
+    p = np.array(base, dtype=float)
+    theta = np.deg2rad(task.robust_rotate_z)
+    if task.robust_pivot is not None:
+        cx, cy = task.robust_pivot
+        dx, dy = p[:, 0] - cx, p[:, 1] - cy
+        p[:, 0] = cx + np.cos(theta) * dx - np.sin(theta) * dy
+        p[:, 1] = cy + np.sin(theta) * dx + np.cos(theta) * dy
+    p[:, 5] += task.robust_rotate_z
+    p[:, 1] += task.robust_shift_y
+    return p
 
 
 class BatchedPegInHole:

@@ -34,7 +34,6 @@ __all__ = [
 ]
 
 OBS_DIM, ACT_DIM = 12, 6
-EVAL_STARTS = ("random", "robustness")
 
 
 class AgentSchema(Schema):
@@ -75,12 +74,32 @@ class TrainSchema(Schema):
     threads: Int = Field(ge=1)
 
 
+StartName = Literal["random", "robustness", "search", "exact"]
+
+
 class EvalSchema(Schema):
-    """``eval``: the final deterministic comparison with the P controller."""
+    """``eval``: the final deterministic comparison with the P controller; ``start`` one of the
+    task's start modes, ``exact`` with ``pose`` [Px, Py, Pz, Ox, Oy, Oz] (mm, deg)."""
 
     episodes: Int = Field(ge=1)
-    start: Literal["random", "robustness"]
+    start: StartName
     seed: Int
+    pose: list[Num] | None = None
+
+    @model_validator(mode="after")
+    def _pose(self) -> EvalSchema:
+        return check_start_pose(self)
+
+
+def check_start_pose(cfg: Any) -> Any:
+    """``start: exact`` needs ``pose`` (6 numbers); a ``pose`` needs ``start: exact``."""
+    if cfg.start == "exact" and (cfg.pose is None or len(cfg.pose) != 6):
+        raise Invalid("pose", f"found {cfg.pose!r}; allowed: 6 numbers [Px, Py, Pz, Ox, Oy, Oz] "
+                              "(mm, deg) when start is 'exact'")  # fmt: skip
+    if cfg.pose is not None and cfg.start != "exact":
+        raise Invalid("pose", f"found {cfg.pose!r} with start '{cfg.start}'; allowed: null, or "
+                              "start=exact to start from this pose")  # fmt: skip
+    return cfg
 
 
 class ExplorationKindSchema(Schema):

@@ -95,11 +95,16 @@ def run_test_episode(
 
 
 def evaluate_policies(
-    env: Any, policies: Mapping[str, Policy], episodes: int, seed: int, start: str | None = None
+    env: Any,
+    policies: Mapping[str, Policy],
+    episodes: int,
+    seed: int,
+    start: str | None = None,
+    pose: Any = None,
 ) -> dict[str, list[EpisodeTrace]]:
     """Each policy on the same ``episodes`` start poses (seeds ``seed .. seed + episodes - 1``)."""
     return {
-        name: [run_test_episode(env, pol, seed + i, start) for i in range(episodes)]
+        name: [run_test_episode(env, pol, seed + i, start, pose) for i in range(episodes)]
         for name, pol in policies.items()
     }
 
@@ -206,20 +211,21 @@ def compare_with_p_controller(
     out_dir: Path,
     prefix: str = "eval",
     run_name: str = "",
+    pose: Any = None,
 ) -> dict[str, dict[str, float]]:
     """The trained policy (deterministic, on normalised observations) and the P controller
-    alone (the zero revision) from the same start poses; writes :func:`write_results` files and
-    ``<prefix>_summary.txt``, prints the table, returns :func:`summarise` per policy."""
+    alone (the zero revision) from the same start poses (``start`` a start mode; ``exact`` with
+    ``pose``); writes :func:`write_results` files and ``<prefix>_summary.txt``, prints the
+    table, returns :func:`summarise` per policy."""
     agent, norm, task = parts.agent, parts.normalize, parts.env.task
 
     def trained(obs: np.ndarray) -> np.ndarray:
         return agent.act(norm(obs))
 
-    results = evaluate_policies(parts.env, {"mddpg": trained}, episodes, seed, start)
+    results = evaluate_policies(parts.env, {"mddpg": trained}, episodes, seed, start, pose)
+    p_env = p_controller_env(parts.env)
     results.update(
-        evaluate_policies(
-            p_controller_env(parts.env), {"p_controller": zero_policy}, episodes, seed, start
-        )  # fmt: skip
+        evaluate_policies(p_env, {"p_controller": zero_policy}, episodes, seed, start, pose)
     )
     title = f"{run_name or out_dir.name}: {task.name}, start={start}"
     plot = {

@@ -91,3 +91,16 @@ def test_every_policy_starts_from_the_same_poses(trained_run: Path) -> None:
         np.testing.assert_array_equal(ta.force[0], tb.force[0])
         assert ta.depth[0] == tb.depth[0]
     assert len({float(t.depth[0]) for t in results["a"]}) == 4  # different poses per episode
+
+
+def test_evaluation_accepts_every_start_mode_and_an_exact_pose(
+    trained_run: Path, tmp_path: Path
+) -> None:
+    pose = [0.0, 0.0, 159.0, 0.0, 0.0, 0.0]  # coaxial, tips 1 mm in
+    exact = evaluate_run(trained_run, 2, "exact", 1, tmp_path / "x", pose)
+    assert exact["p_controller"]["success_rate"] == 1.0
+    rows = (tmp_path / "x" / "eval_exact_episodes.csv").read_text().splitlines()[1:]
+    assert len(rows) == 4
+    search = evaluate_run(trained_run, 2, "search", 1, tmp_path / "s")
+    assert search["p_controller"]["success_rate"] == 1.0  # dual_peg: inserts from a search
+    assert (tmp_path / "s" / "eval_search_forces.png").is_file()

@@ -244,6 +244,8 @@ def test_experiments_compose() -> None:
         ("seed=abc", "seed: found the text 'abc'; allowed: a whole number"),
         ("eval.start=robust", "eval.start: found the text 'robust'; allowed: random | robustness"),
         ("agent.tau=2", "agent.tau: found the number 2; allowed: a number <= 1"),
+        ("eval.start=exact", "eval.pose: found None; allowed: 6 numbers"),
+        ("eval.pose=[1,2,3,4,5,6]", "eval.pose: found [1.0, 2.0, 3.0, 4.0, 5.0, 6.0] with start"),
         ("exploration.kind=feedbak", "kind: found 'feedbak'; allowed: none | ou"),
     ],
 )
