@@ -22,17 +22,17 @@ import time
 from pathlib import Path
 
 import numpy as np
-from hydra import compose, initialize_config_dir
 
-from mddpg.config import CONF_DIR, REPO_ROOT, register_resolvers, to_plain
-from mddpg.evaluate import run_episode, zero_policy
-from mddpg.train import build, episode_seed, final_evaluation, train
+from mddpg.config import REPO_ROOT, compose_plain
+from mddpg.runs.compose import build
+from mddpg.runs.evaluation import compare_with_p_controller, run_test_episode, zero_policy
+from mddpg.runs.files import CHECKPOINT, load_checkpoint, restore
+from mddpg.runs.loop import episode_seed
+from mddpg.train import train
 
 
 def compose_config(overrides: list[str]) -> dict:
-    register_resolvers()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        return to_plain(compose(config_name="train", overrides=overrides))
+    return compose_plain("train", overrides)
 
 
 def one_seed(seed: int, overrides: list[str], out: Path) -> dict:
@@ -47,14 +47,15 @@ def one_seed(seed: int, overrides: list[str], out: Path) -> dict:
     first = int(rows[0]["episode"])
     p_env = build(cfg).env  # same task, controller and reward; the zero revision
     p_traces = [
-        run_episode(p_env, zero_policy, episode_seed(seed, first + i)) for i in range(len(rows))
+        run_test_episode(p_env, zero_policy, episode_seed(seed, first + i))
+        for i in range(len(rows))
     ]
     parts = build(cfg)
-    from mddpg.train import CHECKPOINT, load_checkpoint, restore
-
     restore(parts, load_checkpoint(out / CHECKPOINT))
-    robust_cfg = {**cfg, "eval": {**cfg["eval"], "start": "robustness"}}
-    robust_eval = final_evaluation(parts, robust_cfg, out, prefix="eval_robustness")
+    ev = cfg["eval"]
+    robust_eval = compare_with_p_controller(
+        parts, ev["episodes"], ev["seed"], "robustness", out, prefix="eval_robustness"
+    )
     return {
         "seed": seed,
         "seconds": seconds,

@@ -25,17 +25,15 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from hydra import compose, initialize_config_dir
 
 import mddpg  # noqa: F401  (registers the environment)
-from mddpg.config import CONF_DIR, RULES_DIR, register_resolvers, to_plain
+from mddpg.config import RULES_DIR, compose_plain
 from mddpg.envs import load_task
 from mddpg.rewards import FuzzyReward
 from mddpg.train import train
 
 
 def run_ours(episodes: int, seed: int) -> dict:
-    register_resolvers()
     overrides = [
         f"train.episodes={episodes}",
         "train.progress=false",
@@ -43,8 +41,7 @@ def run_ours(episodes: int, seed: int) -> dict:
         f"seed={seed}",
         "eval.episodes=1",
     ]
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = to_plain(compose(config_name="train", overrides=overrides))
+    cfg = compose_plain("train", overrides)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         train(cfg, Path(tmp))

@@ -26,6 +26,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
+from mddpg.agent.adam import Adam, public_adam_step
 from mddpg.agent.flat import FlatLayout, aliases
 from mddpg.agent.kernels import Kernels, default_kernels
 from mddpg.agent.networks import Actor, Critic
@@ -243,12 +244,15 @@ class CriticPass:
 
 
 class FusedAdam:
-    """``opt.step()`` of a single-group fused Adam without its per-call Python bookkeeping.
+    """``opt.step()`` of a single-group Adam without its per-call Python bookkeeping.
+
+    ``opt``: a :class:`mddpg.agent.adam.Adam` (what :class:`~mddpg.agent.ddpg.DDPG` uses) or a
+    ``torch.optim.Adam``; both keep the same ``param_groups`` and ``state``.
 
     Calls the same kernel with the optimiser's own state tensors (created here exactly as
     ``Adam`` would on its first step), so ``opt.state_dict()`` stays valid. Points each
-    parameter's ``.grad`` at ``grads``. Falls back to ``opt.step()`` for a non-fused or
-    otherwise unusual optimiser. Re-create it after ``opt.load_state_dict`` (new state tensors).
+    parameter's ``.grad`` at ``grads``. Falls back to ``opt.step()`` for an unusual optimiser
+    (AMSGrad, tensor ``lr``, ...). Re-create it after ``opt.load_state_dict`` (new state tensors).
 
     Flat mode: given a :class:`~mddpg.agent.flat.FlatLayout` and the flat buffers that the
     parameters and ``grads`` are views of, the state (``exp_avg``, ``exp_avg_sq``) is moved into
@@ -257,13 +261,17 @@ class FusedAdam:
     numbers: see :mod:`mddpg.agent.flat`). Needs all step counts equal (they are, unless a state
     was edited); otherwise the per-tensor kernel call is used.
 
-    ``direct=False`` always steps through ``opt.step()`` (public API; the same kernel for a fused
-    optimiser, with its per-call bookkeeping).
+    A non-fused optimiser without weight decay or maximisation is stepped alike with Adam's
+    arithmetic in public ops (:func:`mddpg.agent.adam.public_adam_step`; per segment in flat
+    mode, the numbers of ``torch.optim.Adam``'s default CPU path).
+
+    ``direct=False`` always steps through ``opt.step()`` (the same numbers, with its per-call
+    bookkeeping).
     """
 
     def __init__(
         self,
-        opt: torch.optim.Adam,
+        opt: Adam | torch.optim.Adam,
         grads: list[Tensor],
         layout: FlatLayout | None = None,
         flat_params: Tensor | None = None,
@@ -277,9 +285,12 @@ class FusedAdam:
         self.grads = grads
         for p, g in zip(self.params, grads, strict=True):
             p.grad = g
+        self.fused = bool(group.get("fused"))
+        # not fused: Adam's arithmetic in public ops (mddpg.agent.adam), plain Adam only
+        plain = group["weight_decay"] == 0 and not group["maximize"]
         self.fast = bool(
             direct
-            and group.get("fused")
+            and (self.fused or plain)
             and not group["amsgrad"]
             and not group["capturable"]
             and not group["differentiable"]
@@ -355,6 +366,17 @@ class FusedAdam:
         g = self.group
         beta1, beta2 = g["betas"]
         self._counts.add_(1)
+        if not self.fused:
+            lr, eps = g["lr"], g["eps"]
+            if self.flat:  # one step count
+                args = (self.params, self.grads, self.exp_avgs, self.exp_avg_sqs)
+                public_adam_step(*args, float(self._counts[0]), lr, beta1, beta2, eps)
+                return
+            for p, grad, m, v, t in zip(
+                self.params, self.grads, self.exp_avgs, self.exp_avg_sqs, self.steps, strict=True
+            ):
+                public_adam_step([p], [grad], [m], [v], float(t), lr, beta1, beta2, eps)
+            return
         torch._fused_adam_(
             self.params,
             self.grads,

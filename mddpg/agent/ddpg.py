@@ -37,6 +37,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from mddpg.agent.adam import Adam, has_fused_adam
 from mddpg.agent.backprop import ActorPass, CriticPass, FusedAdam
 from mddpg.agent.flat import (
     FlatLayout,
@@ -82,18 +83,15 @@ class DDPGConfig:
     manual_gradients: bool = True
 
 
-def _adam(module: nn.Module, lr: float, fused: bool = True) -> torch.optim.Adam:
-    """Adam with the fused CPU kernel where this torch has it (~20 % faster updates here)."""
-    if fused:
-        try:
-            return torch.optim.Adam(module.parameters(), lr=lr, fused=True)
-        except (RuntimeError, TypeError, ValueError):  # older torch: no fused CPU Adam
-            pass
-    return torch.optim.Adam(module.parameters(), lr=lr)
+def _adam(module: nn.Module, lr: float, fused: bool, name: str) -> Adam:
+    """Adam over ``module``'s parameters (:mod:`mddpg.agent.adam`, not ``torch.optim``), with
+    the fused kernel where asked for and this torch has it (~20 % faster updates here)."""
+    return Adam(module.parameters(), lr=lr, fused=fused and has_fused_adam(), name=name)
 
 
 class DDPG:
-    """Actor, critic, their targets and optimisers.
+    """Actor, critic, their targets and optimisers (:class:`mddpg.agent.adam.Adam`, not
+    ``torch.optim``, whose first use costs ~1.6 s; same numbers, same state-dict format).
 
     Args:
         cfg: hyper-parameters.
@@ -119,8 +117,8 @@ class DDPG:
         for net in (self.actor, self.critic, self.actor_target, self.critic_target):
             net.eval()
         self._flatten()
-        self.actor_opt = _adam(self.actor, cfg.actor_lr, kernels.fused_adam)
-        self.critic_opt = _adam(self.critic, cfg.critic_lr, kernels.fused_adam)
+        self.actor_opt = _adam(self.actor, cfg.actor_lr, kernels.fused_adam, "actor_opt")
+        self.critic_opt = _adam(self.critic, cfg.critic_lr, kernels.fused_adam, "critic_opt")
         # For the autograd reference (update_reference).
         self._actor_params = list(self.actor.parameters())
         self._critic_weights = [m.weight for m in self.critic.modules() if isinstance(m, nn.Linear)]
@@ -336,7 +334,8 @@ class DDPG:
         }
 
     def update_reference(self, batch: Batch) -> dict[str, float]:
-        """:meth:`update` with autograd and ``Optimizer.step`` (the reference implementation)."""
+        """:meth:`update` with autograd and the optimisers' ``step`` (the reference
+        implementation; :class:`mddpg.agent.adam.Adam`, per parameter)."""
         cfg = self.cfg
         self._adams = None  # zero_grad below drops the .grad buffers the fast path bound
         obs = torch.from_numpy(batch.obs)

@@ -5,9 +5,10 @@ The fast update (:mod:`mddpg.agent.backprop`) calls the ATen kernels that autogr
 ``tanh_backward``) and the fused Adam kernel ``torch._fused_adam_`` directly, so its numbers are
 autograd's to the last bit at a third of the cost. None of these is public API: their Python
 signatures may change between torch releases. Each has a stand-in here built from public API only
-(``torch.nn.functional.batch_norm``, elementwise ops, ``Optimizer.step``) with the same call
+(``torch.nn.functional.batch_norm``, elementwise ops) with the same call
 signature, so the passes bind one or the other at construction at no cost per call. The public
-set gives the same losses and gradients to float32 rounding (``tests/agent/test_kernels.py``).
+set gives the same losses and gradients to float32 rounding (``tests/agent/test_kernels.py``) and
+steps Adam with public tensor ops (:func:`mddpg.agent.adam.public_adam_step`).
 
 Which set is used:
 
@@ -48,9 +49,12 @@ class Kernels:
             ``mask`` that are False give ``None``.
         relu_backward: ``(grad, out, 0) -> grad * [out > 0]``.
         tanh_backward: ``(grad, t) -> grad * (1 - t^2)`` for ``t = tanh(x)``.
-        direct_adam: step a fused Adam by calling its kernel directly (else ``Optimizer.step``).
-        fused_adam: ask ``torch.optim.Adam`` for its fused CPU kernel (public flag; older torch
-            has none and falls back to the default implementation).
+        direct_adam: step Adam once per flat segment (:class:`mddpg.agent.backprop.
+            FusedAdam`), else through the optimiser's ``step`` (per parameter); the same numbers.
+        fused_adam: step Adam with torch's fused CPU kernel ``torch._fused_adam_`` (the one
+            ``torch.optim.Adam(fused=True)`` calls; internal, skipped on a torch without it),
+            else with Adam's arithmetic in public tensor ops (:mod:`mddpg.agent.adam`; the
+            numbers of ``torch.optim.Adam``'s default CPU path).
     """
 
     name: str
@@ -127,7 +131,7 @@ PUBLIC = Kernels(
     batch_norm_backward=_batch_norm_backward,
     relu_backward=_relu_backward,
     tanh_backward=_tanh_backward,
-    direct_adam=False,
+    fused_adam=False,
 )
 
 

@@ -9,6 +9,7 @@ import pytest
 import torch
 from test_backprop import CONFIGS, _batches, _tensors
 
+from mddpg.agent.adam import public_adam_step
 from mddpg.agent.ddpg import DDPG, DDPGConfig
 from mddpg.agent.flat import UNIT, FlatLayout
 from mddpg.exploration.param_noise import PerturbedActor
@@ -117,6 +118,35 @@ def test_segment_ops_equal_per_tensor_ops(shapes):
     for vs, ts in zip(views, tensors, strict=True):
         for v, t, n in zip(vs, ts, sizes, strict=True):
             assert torch.equal(v, t), n
+
+
+@pytest.mark.parametrize(
+    "shapes",
+    [
+        [(64, 12), (64,), (64,), (64,), (64, 64), (64,), (64,), (64,), (6, 64), (6,)],
+        [(5,), (7,), (3,), (1,), (100,), (33,), (17,), (1000,), (2,), (999,)],
+    ],
+)
+def test_public_adam_over_segments_equals_per_tensor(shapes):
+    """The public-op Adam step (the fallback's) over the layout's segments == per tensor."""
+    g = torch.Generator().manual_seed(1)
+    layout = FlatLayout(shapes)
+    flats = [layout.zeros() for _ in range(4)]  # param, grad, exp_avg, exp_avg_sq
+    views = [layout.views(f) for f in flats]
+    for v in views[0]:
+        v.copy_(torch.randn(v.shape, generator=g))
+    tensors = [[v.clone() for v in vs] for vs in views]
+    segs = [layout.segment_views(f) for f in flats]
+    for k in range(1, 31):
+        scale = 10.0 ** (k % 5 - 2)
+        for v, t in zip(views[1], tensors[1], strict=True):
+            v.copy_(torch.randn(v.shape, generator=g) * scale)
+            t.copy_(v)
+        public_adam_step(*segs, float(k), 1e-2, 0.9, 0.999, 1e-8)
+        public_adam_step(*tensors, float(k), 1e-2, 0.9, 0.999, 1e-8)
+    for vs, ts in zip(views, tensors, strict=True):
+        for v, t in zip(vs, ts, strict=True):
+            assert torch.equal(v, t), tuple(t.shape)
 
 
 def test_parameters_are_flat_views_after_construction_update_and_load():
