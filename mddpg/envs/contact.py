@@ -32,6 +32,7 @@ batched and the one-environment paths evaluate the same expressions.
 from __future__ import annotations
 
 import math
+import operator
 from types import SimpleNamespace
 
 import numpy as np
@@ -53,9 +54,16 @@ def _ssign(x):
 
 
 NUMPY = SimpleNamespace(
-    sqrt=np.sqrt, where=np.where, maximum=np.maximum, minimum=np.minimum, sign=np.sign
+    sqrt=np.sqrt,
+    where=np.where,
+    maximum=np.maximum,
+    minimum=np.minimum,
+    sign=np.sign,
+    not_=np.logical_not,
 )
-SCALAR = SimpleNamespace(sqrt=math.sqrt, where=_sw, maximum=max, minimum=min, sign=_ssign)
+SCALAR = SimpleNamespace(
+    sqrt=math.sqrt, where=_sw, maximum=max, minimum=min, sign=_ssign, not_=operator.not_
+)
 
 
 class PegGeometry(SimpleNamespace):
@@ -82,12 +90,18 @@ def rotation(B, ox, oy, oz, cos, sin):
     )
 
 
-def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
+def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     """Force (N) and moment about O' (Nm) on one peg (or an (N, K) array of pegs).
 
     ``l = c - P``: tip centre relative to O' (mm); ``p = P`` (mm); ``u`` the peg axis; ``vu`` the
     axial component of this step's translation (mm), for the friction direction.
-    Returns ``(fx, fy, fz, mx, my, mz, depth)``; depth = H - tip centre height (mm).
+    ``was_in`` (contact continuity): 1 if the tip was in its hole before this step, 0 if not
+    (above the top face or beside the hole), -1 if unknown (a start pose: inferred from the
+    least penetration). A tip that was not in its hole and now penetrates over the top face
+    meets the face (axial contact), however deep it was commanded; a tip that was in its hole
+    meets only the wall or the chamfer (it cannot leave through a wall).
+    Returns ``(fx, fy, fz, mx, my, mz, depth, now_in)``; depth = H - tip centre height (mm),
+    ``now_in`` 1.0 / 0.0 for the tip in its hole after the step.
     """
     cx, cy, cz = px + lx, py + ly, pz + lz
     r, R, H, zc, E, mu = g.r, g.R, g.H, g.zc, g.E, g.mu
@@ -110,8 +124,12 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
     d_top = B.where(r2 >= g.Rc, H - z2, _INF)
     d_side = B.minimum(d_wall, d_ch)
     inside = B.where(z2 < H, r2 > rho, False)
-    d2 = B.where(inside, B.minimum(d_side, d_top), 0.0)
-    top = d_top <= d_side
+    # contact continuity: which surface the penetrating point meets depends on where it came from
+    top = B.where(was_in < 0.0, d_top <= d_side, B.where(was_in > 0.0, False, r2 >= g.Rc))
+    d2 = B.where(inside, B.where(top, d_top, d_side), 0.0)
+    met_face = B.where(inside, top, False)
+    entered = B.where(was_in > 0.0, True, B.where(was_in < 0.0, B.not_(met_face), r2 < g.Rc))
+    now_in = B.where(z2 < H, B.where(entered, 1.0, 0.0), 0.0)
     kz = B.where(top, 1.0, B.where(d_ch < d_wall, _S2, 0.0))
     kl = B.where(top, 0.0, B.where(d_ch < d_wall, _S2, 1.0))
     # ---- upper contact: rim (z = zc) against the generator farthest from the hole axis
@@ -130,7 +148,7 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
     n1x, n1y = gx * inv, gy * inv
     d1 = B.where(s1 > 0.0, B.where(s1 < g.L, B.maximum(r1 - R, 0.0), 0.0), 0.0)
     # a peg standing on the top face is not in its hole: no rim contact on its side
-    d1 = B.where(B.where(inside, top, False), 0.0, d1)
+    d1 = B.where(met_face, 0.0, d1)
     # ---- line contact on one side: keep the larger penetration only
     same = n1x * n2x + n1y * n2y > 0.0
     keep1 = d1 >= d2
@@ -161,15 +179,16 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu):
     mx = (a1y * g1z - a1z * g1y) + (a2y * g2z - a2z * g2y) + ly * fb
     my = (a1z * g1x - a1x * g1z) + (a2z * g2x - a2x * g2z) - lx * fb
     mz = (a1x * g1y - a1y * g1x) + (a2x * g2y - a2y * g2x)
-    return fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz
+    return fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz, now_in
 
 
-def contact_batch(g, rot9, pose, vu_motion):
+def contact_batch(g, rot9, pose, vu_motion, was_in=None):
     """Numpy path. ``pose`` (N, 6); ``rot9`` 9 arrays (N,); ``vu_motion`` (N, 3) translation;
     ``g`` per-peg arrays of shape (K, 1) (pegs along the first axis, so the sum over pegs is a
-    sum of contiguous rows).
+    sum of contiguous rows); ``was_in`` (N, K) of 1 / 0 / -1 (see :func:`peg_contact`; None:
+    unknown, inferred).
 
-    Returns ``[F, M]`` (N, 6) and per-peg depth (N, K).
+    Returns ``[F, M]`` (N, 6), per-peg depth (N, K) and per-peg "in the hole" (N, K) floats.
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot9
     qx, qy, h = g.qx, g.qy, g.h
@@ -177,8 +196,11 @@ def contact_batch(g, rot9, pose, vu_motion):
     ly = r10 * qx + r11 * qy - r12 * h
     lz = r20 * qx + r21 * qy - r22 * h
     vu = vu_motion[:, 0] * r02 + vu_motion[:, 1] * r12 + vu_motion[:, 2] * r22
-    out = peg_contact(NUMPY, g, lx, ly, lz, pose[:, 0], pose[:, 1], pose[:, 2], r02, r12, r22, vu)
+    w = -1.0 if was_in is None else np.asarray(was_in, dtype=float).T
+    out = peg_contact(
+        NUMPY, g, lx, ly, lz, pose[:, 0], pose[:, 1], pose[:, 2], r02, r12, r22, vu, w
+    )
     fm = np.empty((pose.shape[0], 6))
     for i in range(6):  # six output channels (not pegs): each a sum over the peg rows
         fm[:, i] = out[i].sum(axis=0)
-    return fm, out[6].T
+    return fm, out[6].T, np.broadcast_to(out[7], out[6].shape).T.copy()

@@ -37,7 +37,7 @@ from mddpg.envs.sim import (
     Geometry,
     RewardFn,
     StepData,
-    forces_one,
+    forces_one_state,
     sample_start,
 )
 from mddpg.schema import describe, did_you_mean
@@ -109,6 +109,7 @@ class PegInHoleEnv(_Common, gym.Env):
         self._use_sens = t.sensor_noise_kind != "none" and any(self._sens_std)
         self._mult = t.sensor_noise_kind == "multiplicative"
         self.pose = [0.0] * 6
+        self.in_hole = [-1.0] * task.n_pegs  # contact continuity (see mddpg.envs.contact)
         self.fm = [0.0] * 6
         self.steps = 0
         self.f_max = self.m_max = 0.0
@@ -133,7 +134,7 @@ class PegInHoleEnv(_Common, gym.Env):
             self.task, self.geom, self.np_random, 1, options.get("start"), options.get("pose")
         )
         self.pose = p[0].tolist()
-        raw, depths = forces_one(self.geom, self.pose)
+        raw, depths, self.in_hole = forces_one_state(self.geom, self.pose)
         self.fm = self._measure(raw)
         self.steps = 0
         self.f_max = max(abs(self.fm[0]), abs(self.fm[1]), abs(self.fm[2]))
@@ -153,7 +154,7 @@ class PegInHoleEnv(_Common, gym.Env):
             ex = [e + n * s for e, n, s in zip(ex, z, self._act_std, strict=True)]
         pose = [p + e for p, e in zip(self.pose, ex, strict=True)]
         self.pose = pose
-        raw, depths = forces_one(self.geom, pose, ex)
+        raw, depths, self.in_hole = forces_one_state(self.geom, pose, ex, self.in_hole)
         fm = self._measure(raw)
         self.fm = fm
         self.steps += 1

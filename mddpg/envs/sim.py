@@ -39,7 +39,9 @@ __all__ = [
     "RewardFn",
     "Geometry",
     "forces_batch",
+    "forces_batch_state",
     "forces_one",
+    "forces_one_state",
     "sample_start",
     "BatchedPegInHole",
     "REASONS",
@@ -137,31 +139,56 @@ def _rot_np(pose: np.ndarray):
 def forces_batch(
     geom: Geometry, pose: np.ndarray, motion: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Noise-free ``[F, M]`` (N, 6) and per-peg depth (N, K) at ``pose`` (N, 6).
+    """Noise-free ``[F, M]`` (N, 6) and per-peg depth (N, K) at ``pose`` (N, 6), each tip's
+    surface inferred from its least penetration (a start pose: no history).
 
     ``motion`` (N, 3): this step's translation (mm), sets the friction direction (none if None).
     """
+    fm, depths, _ = forces_batch_state(geom, pose, motion)
+    return fm, depths
+
+
+def forces_batch_state(
+    geom: Geometry,
+    pose: np.ndarray,
+    motion: np.ndarray | None = None,
+    was_in: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`forces_batch` with contact continuity: ``was_in`` (N, K) says which tips were in
+    their holes before the step (None: unknown, inferred); also returns the new flags (N, K)."""
     pose = np.asarray(pose, dtype=float)
     if motion is None:
         motion = np.zeros((pose.shape[0], 3))
-    return contact_batch(geom.batch, _rot_np(pose), pose, motion)
+    return contact_batch(geom.batch, _rot_np(pose), pose, motion, was_in)
 
 
 def forces_one(
     geom: Geometry, pose: Sequence[float], motion: Sequence[float] = (0.0, 0.0, 0.0)
 ) -> tuple[list[float], list[float]]:
     """Scalar path of :func:`forces_batch` for one pose: ``([F, M] (6), depths (K))``."""
+    fm, depths, _ = forces_one_state(geom, pose, motion)
+    return fm, depths
+
+
+def forces_one_state(
+    geom: Geometry,
+    pose: Sequence[float],
+    motion: Sequence[float] = (0.0, 0.0, 0.0),
+    was_in: Sequence[float] | None = None,
+) -> tuple[list[float], list[float], list[float]]:
+    """Scalar path of :func:`forces_batch_state`: ``([F, M] (6), depths (K), now_in (K))``."""
     px, py, pz, ox, oy, oz = pose
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(SCALAR, ox, oy, oz, math.cos, math.sin)
     vu = motion[0] * r02 + motion[1] * r12 + motion[2] * r22
     fx = fy = fz = mx = my = mz = 0.0
-    depths = []
-    for g in geom.pegs:
+    depths, now_in = [], []
+    for k, g in enumerate(geom.pegs):
         qx, qy, h = g.qx, g.qy, g.h
         lx = r00 * qx + r01 * qy - r02 * h
         ly = r10 * qx + r11 * qy - r12 * h
         lz = r20 * qx + r21 * qy - r22 * h
-        o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu)
+        w = -1.0 if was_in is None else was_in[k]
+        o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu, w)
         fx += o[0]
         fy += o[1]
         fz += o[2]
@@ -169,7 +196,8 @@ def forces_one(
         my += o[4]
         mz += o[5]
         depths.append(o[6])
-    return [fx, fy, fz, mx, my, mz], depths
+        now_in.append(o[7])
+    return [fx, fy, fz, mx, my, mz], depths, now_in
 
 
 def sample_start(
@@ -323,6 +351,7 @@ class BatchedPegInHole:
         self.f_max = np.zeros(self.n)
         self.m_max = np.zeros(self.n)
         self.peg_depth = np.zeros((self.n, task.n_pegs))  # mm, per peg
+        self.in_hole = np.full((self.n, task.n_pegs), -1.0)  # contact continuity: 1 in, 0 out
         t = task
         self._act_std = np.array([t.action_noise_translation] * 3 + [t.action_noise_rotation] * 3)
         self._sens_std = np.array([t.sensor_noise_force] * 3 + [t.sensor_noise_moment] * 3)
@@ -358,7 +387,8 @@ class BatchedPegInHole:
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
         if idx.size:
             p = sample_start(self.task, self.geom, self.rng, idx.size, mode, pose)
-            fm, depths = forces_batch(self.geom, p)
+            fm, depths, now_in = forces_batch_state(self.geom, p)
+            self.in_hole[idx] = now_in
             self.pose[idx] = p
             self.fm[idx] = self._measure(fm)
             self.steps[idx] = 0
@@ -387,7 +417,9 @@ class BatchedPegInHole:
             executed = executed + self.rng.standard_normal(executed.shape) * self._act_std
         prev_f, prev_m = self.f_max, self.m_max
         self.pose = self.pose + executed
-        fm, depths = contact_batch(self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3])
+        fm, depths, self.in_hole = contact_batch(
+            self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3], self.in_hole
+        )
         self.fm = self._measure(fm)
         self.steps = self.steps + 1
         afm = np.abs(self.fm)

@@ -29,17 +29,23 @@ def test_search_starts_are_in_contact_within_the_force_range() -> None:
     assert len({round(p, 9) for p in poses[:, 0]}) == 200
 
 
-def test_the_p_controller_inserts_from_search_starts_on_dual_peg() -> None:
+def test_from_search_starts_on_the_rigid_dual_peg_the_p_controller_presses_past_the_limit() -> None:
+    """A search stops at the first contact, often with a tip on a top face (0.1 mm approach
+    error, 0.02 mm clearance). With contact continuity the tip cannot slide into its hole
+    through the face, and the P controller's 2 mm descent on a 200 N/mm face breaks the force
+    limit: the rigid model cannot insert from there (the compliant robot task is issue 8)."""
     env = make_env(task="dual_peg", start="search")
-    reasons = []
+    reasons, on_face = [], 0
     for seed in range(10):
         env.reset(seed=seed)
+        on_face += int(min(env.unwrapped.in_hole) == 0.0)
         while True:
             _, _, term, trunc, info = env.step(np.zeros(6))
             if term or trunc:
                 break
         reasons.append(info["reason"])
-    assert reasons == ["success"] * 10
+    assert on_face >= 8
+    assert reasons == ["force_limit"] * 10
 
 
 def test_search_descends_by_step_until_the_first_contact() -> None:
