@@ -31,65 +31,73 @@ def _schema_keys(schema: Any, dotted: str) -> list[str] | None:
 
 
 def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
-    """One line for an error Hydra or OmegaConf raised while composing a config."""
+    """One line for an error Hydra, OmegaConf or PyYAML raised while composing a config."""
+    import yaml
     from hydra.errors import MissingConfigException, OverrideParseException
-    from omegaconf.errors import OmegaConfBaseException
 
     if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
-        missing = str(exc.missing_cfg_file)
-        group, _, name = missing.rpartition("/")
-        options = [str(o) for o in (exc.options or [])]
-        if not options and group:
-            from mddpg.resources import list_names
-
-            options = list_names(group)
-        if group and options:
-            import sys
-
-            given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
-            return (
-                f"{given[0] if given else f'{group}={name}'}: no such option; allowed: "
-                f"{', '.join(options)}"
-                f"{did_you_mean(name, options)}"
-            )
-        return f"{missing}: no such config; {_first_line(str(exc))}"
-    inner = _config_error_cause(exc)
+        return _missing_option(exc)
+    inner = _cause_of(exc, ConfigError)  # a project check inside Hydra (e.g. a resolver)
     if inner is not None:
         return str(inner)
-    yaml_error = _yaml_cause(exc)
-    if yaml_error is not None:
-        return yaml_error
+    marked = _cause_of(exc, yaml.MarkedYAMLError)
+    if marked is not None:
+        mark = marked.problem_mark or marked.context_mark
+        where = f"{mark.name}, line {mark.line + 1}" if mark is not None else "a YAML file"
+        problem = " ".join(str(p) for p in (marked.context, marked.problem) if p)
+        return f"{where}: YAML error: {problem}"
     if isinstance(exc, OverrideParseException):
         return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
+    keyed = _keyed_error(exc, schema)
+    return keyed if keyed is not None else _first_line(str(exc))
+
+
+def _missing_option(exc: Any) -> str:
+    """A group option or table name that does not exist, with the ones that do."""
+    import sys
+
+    missing = str(exc.missing_cfg_file)
+    group, _, name = missing.rpartition("/")
+    options = [str(o) for o in (exc.options or [])]
+    if not options and group:
+        from mddpg.resources import list_names
+
+        options = list_names(group)
+    if not (group and options):
+        return f"{missing}: no such config; {_first_line(str(exc))}"
+    given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
+    shown = given[0] if given else f"{group}={name}"
+    return f"{shown}: no such option; allowed: {', '.join(options)}{did_you_mean(name, options)}"
+
+
+def _keyed_error(exc: BaseException, schema: Any) -> str | None:
+    """An OmegaConf error that names a key: unknown key, wrong container shape, ..."""
+    from omegaconf.errors import OmegaConfBaseException
+
     cause = exc.__cause__ or exc.__context__
     full_key = getattr(cause, "full_key", None) or getattr(exc, "full_key", None)
-    if full_key and isinstance(cause or exc, OmegaConfBaseException):
-        key = str(full_key)
-        last = key.rsplit(".", 1)[-1]
+    if not (full_key and isinstance(cause or exc, OmegaConfBaseException)):
+        return None
+    key = str(full_key)
+    if "not in struct" in str(cause) or "Could not override" in str(exc):
         allowed = _schema_keys(schema, key)
-        if "not in struct" in str(cause) or "Could not override" in str(exc):
-            if allowed:
-                return f"{key}: unknown key; allowed: {', '.join(allowed)}" + did_you_mean(
-                    last, allowed
-                )
-            return (
-                f"{key}: not in the composed config (its file does not set it); to add a key "
-                f"the file leaves out, use +{key}=<value>"
+        if allowed:
+            last = key.rsplit(".", 1)[-1]
+            return f"{key}: unknown key; allowed: {', '.join(allowed)}" + did_you_mean(
+                last, allowed
             )
-        merge = re.search(r"Cannot merge (\w+)Config with (\w+)Config", str(cause))
-        if merge:
-            found, wanted = (
-                ("a list", "a mapping") if merge[1] == "Dict" else ("a mapping", "a list")
-            )
-            return (
-                f"{key}: found {found} where the file has {wanted}; allowed: {wanted} (an "
-                "override keeps the file's shape: edit a copy of the file for another shape)"
-            )
-        return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
-    yaml_error = _yaml_cause(exc)
-    if yaml_error is not None:
-        return yaml_error
-    return _first_line(str(exc))
+        return (
+            f"{key}: not in the composed config (its file does not set it); to add a key the "
+            f"file leaves out, use +{key}=<value>"
+        )
+    merge = re.search(r"Cannot merge (\w+)Config with (\w+)Config", str(cause))
+    if merge:
+        found, wanted = ("a list", "a mapping") if merge[1] == "Dict" else ("a mapping", "a list")
+        return (
+            f"{key}: found {found} where the file has {wanted}; allowed: {wanted} (an override "
+            "keeps the file's shape: edit a copy of the file for another shape)"
+        )
+    return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
 
 
 def _chooses(arg: str, group: str, name: str) -> bool:
@@ -102,26 +110,12 @@ def _chooses(arg: str, group: str, name: str) -> bool:
     return (key == group and value == name) or f"{key}/{value}" == f"{group}/{name}"
 
 
-def _config_error_cause(exc: BaseException) -> ConfigError | None:
-    """A project ConfigError raised inside Hydra (e.g. by a resolver), if any."""
+def _cause_of(exc: BaseException, kind: type) -> Any:
+    """The first exception of ``kind`` in ``exc``'s chain of causes, or None."""
     seen: BaseException | None = exc
     while seen is not None:
-        if isinstance(seen, ConfigError):
+        if isinstance(seen, kind):
             return seen
-        seen = seen.__cause__ or seen.__context__
-    return None
-
-
-def _yaml_cause(exc: BaseException) -> str | None:
-    import yaml
-
-    seen = exc
-    while seen is not None:
-        if isinstance(seen, yaml.MarkedYAMLError):
-            mark = seen.problem_mark or seen.context_mark
-            where = f"{mark.name}, line {mark.line + 1}" if mark is not None else "a YAML file"
-            problem = " ".join(str(p) for p in (seen.context, seen.problem) if p)
-            return f"{where}: YAML error: {problem}"
         seen = seen.__cause__ or seen.__context__
     return None
 
