@@ -102,5 +102,7 @@ def test_evaluation_accepts_every_start_mode_and_an_exact_pose(
     rows = (tmp_path / "x" / "eval_exact_episodes.csv").read_text().splitlines()[1:]
     assert len(rows) == 4
     search = evaluate_run(trained_run, 2, "search", 1, tmp_path / "s")
-    assert search["p_controller"]["success_rate"] == 1.0  # dual_peg: inserts from a search
+    # rigid dual_peg: a search leaves tips on the faces, the P controller presses past the limit
+    assert search["p_controller"]["success_rate"] == 0.0
+    assert search["p_controller"]["peak_force"] > 150.0
     assert (tmp_path / "s" / "eval_search_forces.png").is_file()
