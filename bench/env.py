@@ -30,9 +30,21 @@ from mddpg.control import PForceController  # noqa: E402
 from mddpg.envs import BatchedPegInHole, load_task  # noqa: E402
 from mddpg.envs.gym_env import PegInHoleEnv  # noqa: E402
 
+COMPLIANT = {
+    "contact.mount": {
+        "stiffness": {"x": 50.0, "y": 50.0, "z": 20.0, "rx": 20.0, "ry": 20.0, "rz": 20.0}
+    },
+    "contact.axial_stiffness": 100.0,
+}
+"""Overrides of the compliant variant of dual_peg in the side-by-side rows (N/mm, Nm/deg)."""
 
-def bench_single(seconds: float = 2.0) -> float:
-    env = PegInHoleEnv(load_task("dual_peg"), PForceController())
+
+def _task(compliant: bool):
+    return load_task("dual_peg", **(COMPLIANT if compliant else {}))
+
+
+def bench_single(seconds: float = 2.0, compliant: bool = False) -> float:
+    env = PegInHoleEnv(_task(compliant), PForceController())
     env.reset(seed=0)
     z = np.zeros(6)
     n, spent = 0, 0.0
@@ -50,8 +62,8 @@ def bench_single(seconds: float = 2.0) -> float:
     return spent / n
 
 
-def bench_batch(n_envs: int, steps: int = 200) -> float:
-    sim = BatchedPegInHole(load_task("dual_peg"), PForceController(), n_envs, seed=0)
+def bench_batch(n_envs: int, steps: int = 200, compliant: bool = False) -> float:
+    sim = BatchedPegInHole(_task(compliant), PForceController(), n_envs, seed=0)
     sim.reset()
     z = np.zeros((n_envs, 6))
     sim.step(z)
@@ -189,6 +201,17 @@ def main(argv: list[str] | None = None) -> None:
             f"batch of {n:5d}:                               {dt * 1e3:8.3f} ms/step "
             f"({n / dt:,.0f} env-steps/s, {ref * n / dt:,.0f}x the reference)"
         )
+    print("compliant mount (dual_peg with COMPLIANT) side by side with the rigid model:")
+    one_c = bench_single(compliant=True)
+    print(
+        f"one environment:   rigid {one * 1e6:8.2f} us/step, compliant {one_c * 1e6:8.2f} us/step"
+        f" ({one_c / one:.2f}x)"
+    )
+    rigid, comp = bench_batch(4096), bench_batch(4096, compliant=True)
+    print(
+        f"batch of  4096:    rigid {rigid * 1e3:8.3f} ms/step, compliant {comp * 1e3:8.3f} ms/step"
+        f" ({comp / rigid:.2f}x; compliant {4096 / comp:,.0f} env-steps/s)"
+    )
 
 
 if __name__ == "__main__":

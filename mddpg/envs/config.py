@@ -13,7 +13,9 @@ Shape (units in brackets)::
     pegs:   {positions: [[x, y], ...] [mm, tool frame], diameter [mm], length [mm]}
     holes:  {diameter [mm], depth [mm], chamfer [mm] = 0, offsets: [[dx, dy], ...] | null}
     tool_point_height: [mm]     # O' above the peg tips along the tool axis
-    contact: {stiffness [N/mm], friction [-]}
+    contact: {stiffness [N/mm], friction [-], axial_stiffness [N/mm] | null (= stiffness),
+              mount: {stiffness: {x, y, z [N/mm], rx, ry, rz [Nm/deg]},
+                      tol: {force [N], moment [Nm]}, max_iter} | null (rigid mount)}
     noise:  {sensor: {kind: additive|multiplicative|none, force [N or -], moment [Nm or -]},
              action: {translation [mm], rotation [deg]}, force_z_clip: [lo, hi] [N] | null}
     episode: {goal_depth [mm], k_max, max_force [N], max_moment [Nm]}
@@ -186,11 +188,46 @@ class HolesSchema(Schema):
         return self
 
 
+class MountStiffnessSchema(Schema):
+    """``contact.mount.stiffness``: the pegs' mount spring per axis of the tool point O' (base
+    frame): translations x, y, z in N/mm, rotations rx, ry, rz in Nm/deg."""
+
+    x: Pos
+    y: Pos
+    z: Pos
+    rx: Pos
+    ry: Pos
+    rz: Pos
+
+
+class MountTolSchema(Schema):
+    """``contact.mount.tol``: the equilibrium solve stops when every force component of the
+    residual ``K d - W`` is within ``force`` (N) and every moment component within ``moment``
+    (Nm). Defaults: a fifth of the default tasks' sensor noise (0.5 N, 0.02 Nm) and below."""
+
+    force: Pos = 0.1
+    moment: Pos = 0.005
+
+
+class MountSchema(Schema):
+    """``contact.mount``: a compliant mount between the commanded flange pose and the pegs
+    (:mod:`mddpg.envs.compliance`); ``max_iter`` bounds the contact evaluations of one step's
+    solve."""
+
+    stiffness: MountStiffnessSchema
+    tol: MountTolSchema = MountTolSchema()
+    max_iter: Annotated[Int, Field(ge=1)] = 20
+
+
 class ContactSchema(Schema):
-    """``contact``: stiffness E (N/mm, Eq. 21), friction coefficient mu (Eq. 22)."""
+    """``contact``: stiffness E of walls and rims (N/mm, Eq. 21), friction coefficient mu (Eq.
+    22), ``axial_stiffness`` of the top face, chamfer and bottom (N/mm; null: ``stiffness``) and
+    an optional compliant ``mount`` (null: the pegs follow the commanded pose rigidly)."""
 
     stiffness: Pos
     friction: NonNeg
+    axial_stiffness: Pos | None = None
+    mount: MountSchema | None = None
 
 
 class SensorNoiseSchema(Schema):
@@ -504,6 +541,10 @@ class TaskConfig:
     start_search: SearchSchema | None = None
     robust_after: str = "coaxial"
     robust_pivot: tuple[float, float] | None = None
+    axial_stiffness: float | None = None
+    mount_stiffness: tuple[float, float, float, float, float, float] | None = None
+    mount_tol: tuple[float, float] = (0.1, 0.005)
+    mount_max_iter: int = 20
 
     @property
     def n_pegs(self) -> int:
@@ -556,7 +597,19 @@ class TaskConfig:
             start_search=st.search,
             robust_after=st.robustness.after,
             robust_pivot=st.robustness.pivot,
+            **_mount_fields(s.contact),
         )
+
+
+def _mount_fields(c: ContactSchema) -> dict[str, Any]:
+    """The :class:`TaskConfig` fields of ``contact.axial_stiffness`` and ``contact.mount``."""
+    out: dict[str, Any] = {"axial_stiffness": c.axial_stiffness}
+    if c.mount is not None:
+        k = c.mount.stiffness
+        out["mount_stiffness"] = (k.x, k.y, k.z, k.rx, k.ry, k.rz)
+        out["mount_tol"] = (c.mount.tol.force, c.mount.tol.moment)
+        out["mount_max_iter"] = c.mount.max_iter
+    return out
 
 
 # ---------------------------------------------------------------------- warnings

@@ -22,7 +22,15 @@ the one of larger penetration is kept: "the point with the largest deformation i
 point". On opposite sides (a tilted peg, two-point contact) both act.
 
 Normal force ``E * delta`` (Eq. 21); friction ``mu * E * delta`` (Eq. 22) along the peg axis,
-against the axial component of this step's translation, on wall, chamfer and rim contacts.
+against the axial component of this step's translation, on wall, chamfer and rim contacts. The
+top face, the chamfer and the bottom use the axial stiffness ``Ea`` (``contact.axial_stiffness``;
+equal to ``E`` unless the task sets it), walls and rims ``E``.
+
+With ``parts=True`` the kernel also returns, per contact (rim, lower point, bottom), its active
+stiffness (0 where it does not touch), the unit normal ``n`` of the force on the peg, the force
+direction ``t = n + friction`` and the contact point ``a`` relative to O' (mm): the pieces of the
+contact's stiffness matrix ``dW/dX = -sum E [t; a x t] [n; c x n]^T`` that the mount's
+equilibrium solve (:mod:`mddpg.envs.compliance`) needs.
 
 The kernel :func:`peg_contact` is written once with elementwise operations and runs on two
 backends: numpy arrays of shape (N, K) (:data:`NUMPY`) and Python floats (:data:`SCALAR`), so the
@@ -37,12 +45,24 @@ from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["NUMPY", "SCALAR", "PegGeometry", "peg_contact", "rotation", "contact_batch"]
+__all__ = [
+    "LINE_BLEND",
+    "NUMPY",
+    "SCALAR",
+    "PegGeometry",
+    "peg_contact",
+    "rotation",
+    "contact_batch",
+    "contact_one",
+]
 
 _TINY = 1e-12
 _INF = math.inf
 _S2 = 1.0 / math.sqrt(2.0)
 _DEG = math.pi / 180.0
+LINE_BLEND = 0.01
+"""mm: with a compliant mount, a line contact (rim and tip on one side) hands its force from one
+end to the other over ``|d1 - d2| < LINE_BLEND`` instead of jumping (rigid tasks: the jump)."""
 
 
 def _sw(c, a, b):
@@ -67,7 +87,9 @@ SCALAR = SimpleNamespace(
 
 
 class PegGeometry(SimpleNamespace):
-    """Per-peg constants: r, R, H, zc (rim height H - c), c, Rc (R + c), E, mu, L, hx, hy, qx, qy.
+    """Per-peg constants: r, R, H, zc (rim height H - c), c, Rc (R + c), E, Ea (axial stiffness:
+    top face, chamfer, bottom), mu, L, hx, hy, qx, qy, ib (1 / (2 LINE_BLEND) with a compliant
+    mount, else 0).
 
     Values are floats (scalar backend) or arrays of shape (K,) (numpy backend).
     """
@@ -90,7 +112,7 @@ def rotation(B, ox, oy, oz, cos, sin):
     )
 
 
-def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
+def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0, parts=False):
     """Force (N) and moment about O' (Nm) on one peg (or an (N, K) array of pegs).
 
     ``l = c - P``: tip centre relative to O' (mm); ``p = P`` (mm); ``u`` the peg axis; ``vu`` the
@@ -101,7 +123,12 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     meets the face (axial contact), however deep it was commanded; a tip that was in its hole
     meets only the wall or the chamfer (it cannot leave through a wall).
     Returns ``(fx, fy, fz, mx, my, mz, depth, now_in)``; depth = H - tip centre height (mm),
-    ``now_in`` 1.0 / 0.0 for the tip in its hole after the step.
+    ``now_in`` 1.0 / 0.0 for the tip in its hole after the step. With ``parts`` a ninth item
+    ``(rim, lower, bottom, rim_tangent, lower_tangent, rim_cross, lower_cross)``, each
+    ``(E_active, n, t, a, c)``: the stiffness (N/mm, 0 where inactive), the direction ``n``
+    whose motion changes the force, the force direction ``t``, the force's point ``a`` and the
+    point ``c`` whose motion counts (mm, relative to O'); a tenth item: moment-only terms
+    ``(coef, x, y, n, c)``, each adding ``coef 1e-3 (x x y) [n; c x n]^T`` to the rows of M.
     """
     cx, cy, cz = px + lx, py + ly, pz + lz
     r, R, H, zc, E, mu = g.r, g.R, g.H, g.zc, g.E, g.mu
@@ -109,6 +136,7 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     # ---- lower contact: tip circle point farthest from the hole axis
     ex, ey = cx - g.hx, cy - g.hy
     inv = 1.0 / B.maximum(B.sqrt(ex * ex + ey * ey), _TINY)
+    ie = inv
     nx, ny = ex * inv, ey * inv
     t = nx * ux + ny * uy
     wx, wy, wz = nx - t * ux, ny - t * uy, -t * uz
@@ -136,6 +164,7 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     s = (zc - cz) / uz
     ax, ay = ex + s * ux, ey + s * uy
     inv = 1.0 / B.maximum(B.sqrt(ax * ax + ay * ay), _TINY)
+    ia = inv
     mx_, my_ = ax * inv, ay * inv
     t = mx_ * ux + my_ * uy
     vx, vy, vz = mx_ - t * ux, my_ - t * uy, -t * uz
@@ -152,13 +181,22 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     # ---- line contact on one side: keep the larger penetration only
     same = n1x * n2x + n1y * n2y > 0.0
     keep1 = d1 >= d2
-    d1 = B.where(same, B.where(keep1, d1, 0.0), d1)
-    d2 = B.where(same, B.where(keep1, 0.0, d2), d2)
+    # with ``g.ib`` > 0 (a compliant mount) the force passes from one end of the generator to the
+    # other over |d1 - d2| < 1 / (2 ib) (continuous, so the mount's equilibrium exists)
+    wb = B.where(
+        g.ib > 0.0,
+        B.minimum(B.maximum(0.5 + (d1 - d2) * g.ib, 0.0), 1.0),
+        B.where(keep1, 1.0, 0.0),
+    )
+    d1o, d2o = d1, d2
+    d1 = B.where(same, d1 * wb, d1)
+    d2 = B.where(same, d2 * (1.0 - wb), d2)
     # ---- bottom of the hole (axial)
     sxy = B.sqrt(B.maximum(1.0 - uz * uz, 0.0))
     db = B.maximum(-(cz - r * sxy), 0.0)
     # ---- forces (N) on the peg
-    f1, f2, fb = E * d1, E * d2, E * db
+    E2 = B.where(kl < 1.0, g.Ea, E)  # top face and chamfer: axial stiffness; wall: E
+    f1, f2, fb = E * d1, E2 * d2, g.Ea * db
     # friction on rim and side contacts; the top-face contact has none
     fr = mu * fs * (f1 + B.where(top, 0.0, f2))
     f1x, f1y = -f1 * n1x, -f1 * n1y
@@ -179,16 +217,55 @@ def peg_contact(B, g, lx, ly, lz, px, py, pz, ux, uy, uz, vu, was_in=-1.0):
     mx = (a1y * g1z - a1z * g1y) + (a2y * g2z - a2z * g2y) + ly * fb
     my = (a1z * g1x - a1x * g1z) + (a2z * g2x - a2x * g2z) - lx * fb
     mz = (a1x * g1y - a1y * g1x) + (a2x * g2y - a2y * g2x)
-    return fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz, now_in
+    if not parts:
+        return fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz, now_in
+    mfs = mu * fs
+    m2 = B.where(top, 0.0, mfs)
+    a1, a2, l0 = (a1x, a1y, a1z), (a2x, a2y, a2z), (lx, ly, lz)
+    # the rim's penetration is measured at a fixed height: an axial motion of a tilted peg
+    # changes it too (the z part of n1)
+    n1 = (-n1x, -n1y, (n1x * ux + n1y * uy) / uz)
+    t1 = (mfs * ux - n1x, mfs * uy - n1y, mfs * uz)
+    n2 = (-kl * n2x, -kl * n2y, kz)
+    t2 = (n2[0] + m2 * ux, n2[1] + m2 * uy, n2[2] + m2 * uz)
+    # line contact: shares w (and the slopes of the blend, which couple the two ends)
+    band = B.where(same, B.where(wb > 0.0, wb < 1.0, False), False)
+    sl1 = B.where(band, d1o * g.ib, 0.0)
+    sl2 = B.where(band, d2o * g.ib, 0.0)
+    w1 = B.where(same, wb, 1.0)
+    w2 = B.where(same, 1.0 - wb, 1.0)
+    rim = (B.where(d1o > 0.0, E * (w1 + sl1), 0.0), n1, t1, a1, a1)
+    low = (B.where(d2o > 0.0, E2 * (w2 + sl2), 0.0), n2, t2, a2, a2)
+    rim_x = (-E * sl1, n2, t1, a1, a2)
+    low_x = (-E2 * sl2, n1, t2, a2, a1)
+    up = (0.0, 0.0, 1.0)
+    bot = (B.where(db > 0.0, g.Ea, 0.0), up, up, l0, l0)
+    # a lateral force turns with its normal as the axis moves tangentially: stiffness f / |e|
+    # along the tangent, driven by the motion of the axis point (rim height, tip centre)
+    tau1, tau2 = (n1y, -n1x, 0.0), (n2y, -n2x, 0.0)
+    c1 = (lx + s * ux, ly + s * uy, lz + s * uz)
+    rim_t = (B.minimum(f1 * ia, E), tau1, tau1, a1, c1)
+    low_t = (B.minimum(f2 * kl * ie, E2), tau2, tau2, a2, l0)
+    out = (fx, fy, fz, mx * 1e-3, my * 1e-3, mz * 1e-3, H - cz, now_in)
+    # moment-only terms (the force's point slides, the force does not change): the rim is fixed
+    # in height, so an axial motion moves the rim force's point along the peg; a tangential
+    # motion of the axis turns the farthest point of the circle by r / |e| (walls and chamfer)
+    u = (ux, uy, uz)
+    rim_arm = (f1, u, t1, u, a1)
+    rim_c = (-r * B.minimum(ia, 200.0) * f1, tau1, t1, tau1, c1)
+    low_c = (B.where(kl > 0.0, -r * B.minimum(ie, 200.0), 0.0) * f2, tau2, t2, tau2, l0)
+    return (*out, (rim, low, bot, rim_t, low_t, rim_x, low_x), (rim_arm, rim_c, low_c))
 
 
-def contact_batch(g, rot9, pose, vu_motion, was_in=None):
+def contact_batch(g, rot9, pose, vu_motion, was_in=None, parts=False):
     """Numpy path. ``pose`` (N, 6); ``rot9`` 9 arrays (N,); ``vu_motion`` (N, 3) translation;
     ``g`` per-peg arrays of shape (K, 1) (pegs along the first axis, so the sum over pegs is a
     sum of contiguous rows); ``was_in`` (N, K) of 1 / 0 / -1 (see :func:`peg_contact`; None:
     unknown, inferred).
 
-    Returns ``[F, M]`` (N, 6), per-peg depth (N, K) and per-peg "in the hole" (N, K) floats.
+    Returns ``[F, M]`` (N, 6), per-peg depth (N, K) and per-peg "in the hole" (N, K) floats;
+    with ``parts`` also the kernel's contact parts (arrays of shape (K, N), see
+    :func:`peg_contact`).
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot9
     qx, qy, h = g.qx, g.qy, g.h
@@ -198,9 +275,46 @@ def contact_batch(g, rot9, pose, vu_motion, was_in=None):
     vu = vu_motion[:, 0] * r02 + vu_motion[:, 1] * r12 + vu_motion[:, 2] * r22
     w = -1.0 if was_in is None else np.asarray(was_in, dtype=float).T
     out = peg_contact(
-        NUMPY, g, lx, ly, lz, pose[:, 0], pose[:, 1], pose[:, 2], r02, r12, r22, vu, w
+        NUMPY, g, lx, ly, lz, pose[:, 0], pose[:, 1], pose[:, 2], r02, r12, r22, vu, w, parts
     )
     fm = np.empty((pose.shape[0], 6))
     for i in range(6):  # six output channels (not pegs): each a sum over the peg rows
         fm[:, i] = out[i].sum(axis=0)
-    return fm, out[6].T, np.broadcast_to(out[7], out[6].shape).T.copy()
+    now_in = np.broadcast_to(out[7], out[6].shape).T.copy()
+    if parts:
+        return fm, out[6].T, now_in, out[8:]
+    return fm, out[6].T, now_in
+
+
+def contact_one(pegs, pose, motion, was_in=None, parts=False):
+    """Scalar path of :func:`contact_batch` for one pose (6 floats): ``pegs`` one float
+    :class:`PegGeometry` per peg, ``motion`` this step's translation (3), ``was_in`` K floats.
+
+    Returns ``([F, M] (6), depths (K), now_in (K))``; with ``parts`` also a list of the kernel's
+    contact parts per peg.
+    """
+    px, py, pz, ox, oy, oz = pose
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(SCALAR, ox, oy, oz, math.cos, math.sin)
+    vu = motion[0] * r02 + motion[1] * r12 + motion[2] * r22
+    fx = fy = fz = mx = my = mz = 0.0
+    depths, now_in, extra = [], [], []
+    for k, g in enumerate(pegs):
+        qx, qy, h = g.qx, g.qy, g.h
+        lx = r00 * qx + r01 * qy - r02 * h
+        ly = r10 * qx + r11 * qy - r12 * h
+        lz = r20 * qx + r21 * qy - r22 * h
+        w = -1.0 if was_in is None else was_in[k]
+        o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu, w, parts)
+        fx += o[0]
+        fy += o[1]
+        fz += o[2]
+        mx += o[3]
+        my += o[4]
+        mz += o[5]
+        depths.append(o[6])
+        now_in.append(o[7])
+        if parts:
+            extra.append(o[8:])
+    if parts:
+        return [fx, fy, fz, mx, my, mz], depths, now_in, extra
+    return [fx, fy, fz, mx, my, mz], depths, now_in

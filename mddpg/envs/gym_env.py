@@ -13,7 +13,10 @@ towards the goal, mm, positive = deeper), ``success``, ``failed``, ``reason`` (t
 type in both front ends: ``""``, ``"success"``, ``"force_limit"``, ``"moment_limit"``,
 ``"max_steps"``; an array of them in the vector env), ``reason_code`` (its index in
 :data:`mddpg.envs.REASONS`, for fast counting), ``steps``, ``executed_action`` and
-``expert_action`` (what the zero revision would execute, ``a_e``).
+``expert_action`` (what the zero revision would execute, ``a_e``). A task with a compliant mount
+(``contact.mount``) adds ``solve_converged``, ``solve_residual`` (max residual / tolerance; <= 1
+converged) and ``solve_iters`` (contact evaluations) of the step's equilibrium solve; its
+observation's pose is the commanded flange pose and ``peg_pose`` says where the pegs are.
 
 Both front ends take the reward function as given (``reward_fn=None``: reward 0);
 ``gymnasium.make`` / ``make_vec`` give them the paper's fuzzy reward by default
@@ -28,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from mddpg.envs.compliance import Mount, settle_start_one, solve_one
 from mddpg.envs.config import EnvArgumentError, TaskConfig
 from mddpg.envs.sim import (
     REASON_ARRAY,
@@ -110,6 +114,10 @@ class PegInHoleEnv(_Common, gym.Env):
         self._mult = t.sensor_noise_kind == "multiplicative"
         self.pose = [0.0] * 6
         self.in_hole = [-1.0] * task.n_pegs  # contact continuity (see mddpg.envs.contact)
+        self.mount = Mount.from_task(task)  # None: rigid
+        self._k = None if self.mount is None else self.mount.k.tolist()
+        self.defl = [0.0] * 6  # mount deflection: pegs at pose + defl (compliant tasks)
+        self._stiff = None  # contact stiffness (6, 6) at the pegs' pose, None without contact
         self.fm = [0.0] * 6
         self.steps = 0
         self.f_max = self.m_max = 0.0
@@ -134,13 +142,24 @@ class PegInHoleEnv(_Common, gym.Env):
             self.task, self.geom, self.np_random, 1, options.get("start"), options.get("pose")
         )
         self.pose = p[0].tolist()
-        raw, depths, self.in_hole = forces_one_state(self.geom, self.pose)
+        if self.mount is None:
+            raw, depths, self.in_hole = forces_one_state(self.geom, self.pose)
+        else:  # the start pose is the pegs' pose; the mount balances its contact
+            out = settle_start_one(self.mount, self.geom.pegs, self.pose)
+            self.pose, self.defl, raw, depths, self.in_hole, self._stiff = out
         self.fm = self._measure(raw)
         self.steps = 0
         self.f_max = max(abs(self.fm[0]), abs(self.fm[1]), abs(self.fm[2]))
         self.m_max = max(abs(self.fm[3]), abs(self.fm[4]), abs(self.fm[5]))
         info = {"depth": float(min(depths)), "f_max": self.f_max, "m_max": self.m_max}
+        if self.mount is not None:
+            info.update(solve_converged=True, solve_residual=0.0, solve_iters=0)
         return np.array(self.pose + self.fm), info
+
+    @property
+    def peg_pose(self) -> list[float]:
+        """Where the pegs are: the commanded pose plus the mount's deflection."""
+        return [p + d for p, d in zip(self.pose, self.defl, strict=True)]
 
     def step(self, action):
         t = self.task
@@ -154,7 +173,19 @@ class PegInHoleEnv(_Common, gym.Env):
             ex = [e + n * s for e, n, s in zip(ex, z, self._act_std, strict=True)]
         pose = [p + e for p, e in zip(self.pose, ex, strict=True)]
         self.pose = pose
-        raw, depths, self.in_hole = forces_one_state(self.geom, pose, ex, self.in_hole)
+        if self.mount is None:
+            raw, depths, self.in_hole = forces_one_state(self.geom, pose, ex, self.in_hole)
+        else:
+            sol = solve_one(
+                self.mount, self.geom.pegs, pose, self.defl, self._stiff, ex, self.in_hole
+            )
+            self.defl, self._stiff, self.in_hole, depths = (
+                sol.d,
+                sol.stiffness,
+                sol.now_in,
+                sol.depths,
+            )
+            raw = [d * k for d, k in zip(sol.d, self._k, strict=True)]  # the mount's force K d
         fm = self._measure(raw)
         self.fm = fm
         self.steps += 1
@@ -203,6 +234,12 @@ class PegInHoleEnv(_Common, gym.Env):
             "executed_action": ex,
             "expert_action": expert,
         }
+        if self.mount is not None:
+            info.update(
+                solve_converged=bool(sol.converged),
+                solve_residual=sol.residual,
+                solve_iters=sol.iters,
+            )
         return np.array(pose + fm), reward, terminated, truncated, info
 
 

@@ -11,6 +11,9 @@ One step (both paths, same order of operations):
    incremented, exact to first order for the small per-step rotations);
 5. contact forces at the new pose (:mod:`mddpg.envs.contact`), then sensor noise (Eq. 24
    additive, or the authors' multiplicative) and an optional clip of Fz;
+   With a compliant mount (``contact.mount``, :mod:`mddpg.envs.compliance`) step 4 moves the
+   commanded flange pose and step 5 solves where the pegs settle; the sensor reads the mount's
+   force and the observation's pose is the commanded one;
 6. depth, success (every peg at the goal depth), failure (a force or moment component beyond the
    safety limits) and truncation at K_max; the reward from the injected ``reward_fn`` (0 without:
    this core and :mod:`mddpg.envs.gym_env` take the reward as given; ``gymnasium.make`` defaults
@@ -23,15 +26,15 @@ std is not zero) followed by one for the sensor noise (only if enabled), from on
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from mddpg.envs.compliance import Mount, settle_start_batch, solve_batch
 from mddpg.envs.config import TaskConfig, TaskConfigError, check_start_option, show
-from mddpg.envs.contact import NUMPY, SCALAR, PegGeometry, contact_batch, peg_contact, rotation
+from mddpg.envs.contact import LINE_BLEND, NUMPY, PegGeometry, contact_batch, contact_one, rotation
 
 __all__ = [
     "ActionMap",
@@ -118,6 +121,8 @@ class Geometry:
                     zc=t.hole_depth - t.chamfer,
                     Rc=R + t.chamfer,
                     E=t.stiffness,
+                    Ea=t.stiffness if t.axial_stiffness is None else t.axial_stiffness,
+                    ib=0.0 if t.mount_stiffness is None else 0.5 / LINE_BLEND,
                     mu=t.friction,
                     L=t.peg_length[k],
                     hx=hx,
@@ -177,27 +182,7 @@ def forces_one_state(
     was_in: Sequence[float] | None = None,
 ) -> tuple[list[float], list[float], list[float]]:
     """Scalar path of :func:`forces_batch_state`: ``([F, M] (6), depths (K), now_in (K))``."""
-    px, py, pz, ox, oy, oz = pose
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(SCALAR, ox, oy, oz, math.cos, math.sin)
-    vu = motion[0] * r02 + motion[1] * r12 + motion[2] * r22
-    fx = fy = fz = mx = my = mz = 0.0
-    depths, now_in = [], []
-    for k, g in enumerate(geom.pegs):
-        qx, qy, h = g.qx, g.qy, g.h
-        lx = r00 * qx + r01 * qy - r02 * h
-        ly = r10 * qx + r11 * qy - r12 * h
-        lz = r20 * qx + r21 * qy - r22 * h
-        w = -1.0 if was_in is None else was_in[k]
-        o = peg_contact(SCALAR, g, lx, ly, lz, px, py, pz, r02, r12, r22, vu, w)
-        fx += o[0]
-        fy += o[1]
-        fz += o[2]
-        mx += o[3]
-        my += o[4]
-        mz += o[5]
-        depths.append(o[6])
-        now_in.append(o[7])
-    return [fx, fy, fz, mx, my, mz], depths, now_in
+    return contact_one(geom.pegs, pose, motion, was_in)
 
 
 def sample_start(
@@ -352,6 +337,10 @@ class BatchedPegInHole:
         self.m_max = np.zeros(self.n)
         self.peg_depth = np.zeros((self.n, task.n_pegs))  # mm, per peg
         self.in_hole = np.full((self.n, task.n_pegs), -1.0)  # contact continuity: 1 in, 0 out
+        self.mount = Mount.from_task(task)  # None: rigid (the pegs at the commanded pose)
+        if self.mount is not None:
+            self.defl = np.zeros((self.n, 6))  # mount deflection d: pegs at pose + defl
+            self._stiff = np.zeros((6, 6, self.n))  # contact stiffness at the pegs' pose
         t = task
         self._act_std = np.array([t.action_noise_translation] * 3 + [t.action_noise_rotation] * 3)
         self._sens_std = np.array([t.sensor_noise_force] * 3 + [t.sensor_noise_moment] * 3)
@@ -374,6 +363,11 @@ class BatchedPegInHole:
     def obs(self) -> np.ndarray:
         return np.concatenate([self.pose, self.fm], axis=1)
 
+    @property
+    def peg_pose(self) -> np.ndarray:
+        """Where the pegs are (N, 6): the commanded pose plus the mount's deflection."""
+        return self.pose if self.mount is None else self.pose + self.defl
+
     def reset(
         self,
         seed: int | None = None,
@@ -387,7 +381,11 @@ class BatchedPegInHole:
         idx = np.arange(self.n) if mask is None else np.flatnonzero(mask)
         if idx.size:
             p = sample_start(self.task, self.geom, self.rng, idx.size, mode, pose)
-            fm, depths, now_in = forces_batch_state(self.geom, p)
+            if self.mount is None:
+                fm, depths, now_in = forces_batch_state(self.geom, p)
+            else:  # the start pose is the pegs' pose; the mount balances its contact
+                p, d, fm, depths, now_in, S = settle_start_batch(self.mount, self.geom.batch, p)
+                self.defl[idx], self._stiff[:, :, idx] = d, S
             self.in_hole[idx] = now_in
             self.pose[idx] = p
             self.fm[idx] = self._measure(fm)
@@ -401,6 +399,10 @@ class BatchedPegInHole:
             "f_max": self.f_max.copy(),
             "m_max": self.m_max.copy(),
         }
+        if self.mount is not None:
+            info["solve_converged"] = np.ones(self.n, dtype=bool)
+            info["solve_residual"] = np.zeros(self.n)
+            info["solve_iters"] = np.zeros(self.n, dtype=np.int64)
         return self.obs(), info
 
     # ------------------------------------------------------------------ step
@@ -417,9 +419,28 @@ class BatchedPegInHole:
             executed = executed + self.rng.standard_normal(executed.shape) * self._act_std
         prev_f, prev_m = self.f_max, self.m_max
         self.pose = self.pose + executed
-        fm, depths, self.in_hole = contact_batch(
-            self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3], self.in_hole
-        )
+        if self.mount is None:
+            fm, depths, self.in_hole = contact_batch(
+                self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3], self.in_hole
+            )
+        else:
+            sol = solve_batch(
+                self.mount,
+                self.geom.batch,
+                self.pose,
+                self.defl,
+                self._stiff,
+                executed,
+                self.in_hole,
+                self.geom.pegs,
+            )
+            self.defl, self._stiff, self.in_hole, depths = (
+                sol.d,
+                sol.stiffness,
+                sol.now_in,
+                sol.depths,
+            )
+            fm = sol.d * self.mount.k  # the sensor reads the mount's spring force K d
         self.fm = self._measure(fm)
         self.steps = self.steps + 1
         afm = np.abs(self.fm)
@@ -470,4 +491,8 @@ class BatchedPegInHole:
             "executed_action": executed,
             "expert_action": expert,
         }
+        if self.mount is not None:
+            info["solve_converged"] = sol.converged
+            info["solve_residual"] = sol.residual
+            info["solve_iters"] = sol.iters
         return self.obs(), reward, terminated, truncated, info
