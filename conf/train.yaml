@@ -7,12 +7,12 @@
 #   mddpg-train -m seed=0,1,2,3,4                      # a sweep (multirun)
 #   mddpg-train resume=outputs/train/<run folder> train.episodes=2000
 defaults:
-  - task: dual_peg
-  - reward: fuzzy
-  - exploration: feedback
   - /rules/reward@reward_rules: paper
   - /rules/controller@controller: paper_sim
   - /rules/exploration@exploration_rules: paper
+  - task: dual_peg           # after the tables: a task may bring its own (dual_peg_robot does)
+  - reward: fuzzy
+  - exploration: feedback
   - _self_
   - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
 

@@ -211,11 +211,11 @@ def sample_start(
     if mode == "search":
         return search_starts(task, geom, rng, n)
     if mode == "robustness":
-        if task.robust_after == "search":
-            base = search_starts(task, geom, rng, n)
-        else:
-            base = np.tile(np.array(task.nominal_pose(task.robust_depth)), (n, 1))
-        return perturbed_start(task, base)
+        if task.robust_after != "search":
+            return perturbed_start(
+                task, np.tile(np.array(task.nominal_pose(task.robust_depth)), (n, 1))
+            )
+        return lift_into_range(task, geom, perturbed_start(task, search_starts(task, geom, rng, n)))
     out = np.empty((n, 6))
     todo = np.arange(n)
     lim = np.array([task.start_xy, task.start_xy, 0.0, *task.start_angles])
@@ -294,6 +294,26 @@ def search_starts(task: TaskConfig, geom: Geometry, rng: np.random.Generator, n:
         f"max_steps = {s.max_steps} steps of {s.step:g} mm from height = {s.height:g} mm, in "
         f"start.max_tries = {task.start_max_tries} rounds; allowed: a search that reaches "
         "contact (raise max_steps or force_range[1], lower height or the noise)",
+    )
+
+
+def lift_into_range(task: TaskConfig, geom: Geometry, poses: np.ndarray) -> np.ndarray:
+    """Raise perturbed search starts along Z by the search step until the noise-free max |F|
+    is within ``start.search.force_range[1]`` (the rotation of the robustness test pushes pegs
+    that sat in their chamfers into the material; the robot would ride up)."""
+    s = task.start_search
+    p = np.array(poses, dtype=float)
+    for _ in range(s.max_steps):
+        f, mom = _noise_free(geom, p)
+        high = (f > s.force_range[1]) | (mom >= task.max_moment)
+        if not high.any():
+            return p
+        p[high, 2] += s.step
+    raise TaskConfigError(
+        task.source,
+        "start.robustness",
+        f"the perturbed search start stays above force_range[1] = {s.force_range[1]:g} N after "
+        f"rising {s.max_steps} x {s.step:g} mm; allowed: a smaller rotate_z or shift_y",
     )
 
 
