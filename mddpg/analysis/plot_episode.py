@@ -36,7 +36,7 @@ class PlotEpisodeAppSchema(Schema):
 
     task: dict[str, Any]
     controller: str | None
-    start: Literal["random", "robustness", "exact"]
+    start: Literal["random", "robustness", "exact", "search"]
     pose: list[Num] | None = None  # [Px, Py, Pz, Ox, Oy, Oz] mm, deg
     seed: Int = pydantic.Field(ge=0)
     run: str | None = None
@@ -59,12 +59,17 @@ class PlotEpisodeAppSchema(Schema):
         return self
 
 
-def refuse_run_overrides(overrides: list[str], run: str, source: str) -> None:
+def refuse_run_overrides(
+    overrides: list[str], run: str, source: str, run_task: str | None = None
+) -> None:
     """With ``run=``, overrides of ``task`` or ``controller`` are a :class:`ConfigError`: the
-    run's own task and controller are used, and the message says how to plot another."""
+    run's own task and controller are used, and the message says how to plot another.
+    ``task=<the run's own task>`` (``run_task``) is accepted: it changes nothing."""
     for o in overrides:
         key = override_key(o)
         top = key.split(".")[0].split("@")[0]
+        if key == "task" and run_task is not None and o.split("=", 1)[-1] == run_task:
+            continue
         if top in RUN_OWN_KEYS:
             raise ConfigError(
                 source,
@@ -94,11 +99,19 @@ def write_trace_csv(traces: dict[str, Any], path: Path) -> None:
                 )
 
 
-def _run_policies(run: Path) -> tuple[Any, dict[str, Any], str]:
-    """(env, {name: policy}, label) of a training run: its trained policy (weights restored,
-    normalised observations) and the P controller, on the run's own env."""
+def _run_task(run: Path) -> str | None:
+    """The name of the task a run was trained on (from its checkpoint)."""
+    from mddpg.runs.files import CHECKPOINT, load_checkpoint
+
+    return load_checkpoint(run / CHECKPOINT)["config"]["task"].get("name")
+
+
+def _run_policies(run: Path) -> tuple[Any, dict[str, Any], str, str]:
+    """(env, {name: (env, policy)}, label, task name) of a training run: its trained policy
+    (weights restored, normalised observations) on the run's own env, and the P controller
+    (on the P controller's own map when the run's action mode is direct)."""
     from mddpg.runs.compose import build
-    from mddpg.runs.evaluation import zero_policy
+    from mddpg.runs.evaluation import p_controller_env, zero_policy
     from mddpg.runs.files import CHECKPOINT, load_checkpoint, restore
 
     state = load_checkpoint(run / CHECKPOINT)
@@ -109,7 +122,9 @@ def _run_policies(run: Path) -> tuple[Any, dict[str, Any], str]:
     def trained(obs: Any) -> Any:
         return agent.act(norm(obs))
 
-    return parts.env, {"mddpg": trained, "p_controller": zero_policy}, run.name
+    env = parts.env
+    policies = {"mddpg": (env, trained), "p_controller": (p_controller_env(env), zero_policy)}
+    return env, policies, run.name, env.task.name
 
 
 @hydra_app("plot_episode", schema=PlotEpisodeAppSchema)
@@ -125,17 +140,19 @@ def main(cfg: DictConfig) -> None:
     try:
         c = validate(PlotEpisodeAppSchema, to_plain(cfg), app_source("plot_episode"))
         if c.run:
-            refuse_run_overrides(command_overrides(), c.run, app_source("plot_episode"))
-            env, policies, label = _run_policies(Path(c.run))
+            given = command_overrides()
+            own = _run_task(Path(c.run)) if any(override_key(o) == "task" for o in given) else None
+            refuse_run_overrides(given, c.run, app_source("plot_episode"), own)
+            env, policies, label, _ = _run_policies(Path(c.run))
         else:
             task = load_task(c.task, source=group_source("task"))
             env = make_env(task=task, controller=c.controller)
             name = "p_controller" if c.controller else "zero increments"
-            policies = {name: zero_policy}
+            policies = {name: (env, zero_policy)}
             label = f"{task.name}, controller={c.controller}"
         traces = {
-            name: run_test_episode(env, pol, c.seed, c.start, c.pose)
-            for name, pol in policies.items()
+            name: run_test_episode(e, pol, c.seed, c.start, c.pose)
+            for name, (e, pol) in policies.items()
         }
     except ConfigError as exc:
         raise SystemExit(f"error: {exc}") from None

@@ -55,7 +55,7 @@ def test_unknown_names_stop_before_any_episode(tmp_path: Path) -> None:
     assert result.returncode == 1 and result.stdout == ""
     (line,) = result.stderr.strip().splitlines()
     assert line.startswith("error: task 'tripel_peg': not found")
-    assert "dual_peg, dual_peg_authors, quad_peg, single_peg, triple_peg" in line
+    assert "dual_peg, dual_peg_authors, dual_peg_robot, quad_peg, single_peg, triple_peg" in line
     assert "did you mean 'triple_peg'?" in line
     result = bench(tmp_path, "--task", "single_peg", "--controller", "paper_sm", "-n", "4")
     assert result.returncode == 1 and result.stdout == ""
