@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import datetime
 import time
 from pathlib import Path
 
@@ -61,7 +62,8 @@ def main() -> None:
     ap.add_argument("--tests", type=int, default=50, help="test episodes per start")
     ap.add_argument("overrides", nargs="*", help="extra Hydra overrides for training")
     args = ap.parse_args()
-    root = REPO_ROOT / "outputs" / "bench_robustness" / time.strftime("%Y-%m-%d_%H-%M-%S")
+    stamp = datetime.datetime.now().strftime("%Y-%m-%d_%H-%M-%S-%f")  # two runs never share one
+    root = REPO_ROOT / "outputs" / "bench_robustness" / stamp
     rows: list[dict] = []
     pooled: dict[tuple[str, str], list[dict]] = {}
     for mode in args.modes.split(","):

@@ -22,10 +22,12 @@ step_limit:       # our choice: small motions on real hardware
 # How the policy's output a is composed (see paper_sim.yaml): multiplicative (Eq. 7, the paper),
 # residual (a_bar = a_e + c * a) or direct (a_bar = c * a); ours except Eq. 7.
 mode: multiplicative
-residual_scale:   # c: mm and deg per unit of a; unused by multiplicative. Our choice (b = 0.2):
-  x: 0.25         # +-0.05 mm per step: the robustness start's 0.1 mm Y shift in two steps
-  y: 0.25
+residual_scale:   # c: mm and deg per unit of a; unused by multiplicative. Our choice (b = 0.2),
+                  # sized to the robustness start (0.1 mm along Y, 1.0 deg about Z) and tested
+                  # on dual_peg_robot (README, "Robustness"):
+  x: 0.1          # +-0.02 mm per step: the clearance, so noise on a cannot jam a peg
+  y: 0.1
   z: 5.0          # +-1 mm, about the free descent Kp_z F_ref = 1.05 mm: stop it or double it
-  rx: 0.5         # +-0.1 deg per step (within the 0.2 deg step limit): 1.0 deg in ten steps
-  ry: 0.5
-  rz: 0.5
+  rx: 0.05        # +-0.01 deg: a tilt of the 200 mm pair is a large moment; keep it small
+  ry: 0.05
+  rz: 0.5         # +-0.1 deg per step (within the 0.2 deg step limit): 1.0 deg in ten steps
