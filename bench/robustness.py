@@ -5,8 +5,8 @@
     python bench/robustness.py --episodes 300 train.updates=50   # extra overrides for training
 
 For each action mode, ``--seeds`` agents are trained with ``mddpg-train task=<task>
-controller.mode=<mode> seed=<k>`` (on the task's default starts), then each is tested with the
-P controller from the same start poses (``--tests`` episodes, the paper's 50) from the literal
+rules/controller@controller=<--controller> controller.mode=<mode> seed=<k>`` (on the task's
+default starts, unless an override says otherwise), then each is tested with the P controller from the same start poses (``--tests`` episodes, the paper's 50) from the literal
 robustness start and from search-phase starts. Rows: the P controller (pooled over the seeds'
 test runs, which share their start poses) and MDDPG per mode, pooled over seeds: success rate,
 mean steps, peak |F| and peak |M| over the states after each step, plus the range of the
@@ -20,6 +20,7 @@ import csv
 import datetime
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,12 +33,15 @@ from mddpg.train import train
 STARTS = ("robustness", "search")
 
 
-def one_run(task: str, mode: str, seed: int, episodes: int, extra: list[str], out: Path) -> dict:
+def one_run(
+    task: str, controller: str, mode: str, seed: int, episodes: int, extra: list[str], out: Path
+) -> Any:
     """Train one agent into ``out``; return its parts with the trained weights restored."""
     cfg = compose_plain(
         "train",
         [
             f"task={task}",
+            f"rules/controller@controller={controller}",
             f"controller.mode={mode}",
             f"seed={seed}",
             f"train.episodes={episodes}",
@@ -56,6 +60,7 @@ def one_run(task: str, mode: str, seed: int, episodes: int, extra: list[str], ou
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--task", default="dual_peg_robot")
+    ap.add_argument("--controller", default="paper_robot", help="controller table")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--modes", default="multiplicative,residual")
     ap.add_argument("--episodes", type=int, default=1000, help="training episodes per agent")
@@ -70,7 +75,9 @@ def main() -> None:
         for seed in range(args.seeds):
             out = root / f"{mode}_seed{seed}"
             t0 = time.perf_counter()
-            parts = one_run(args.task, mode, seed, args.episodes, args.overrides, out)
+            parts = one_run(
+                args.task, args.controller, mode, seed, args.episodes, args.overrides, out
+            )
             print(f"{mode} seed {seed}: trained in {time.perf_counter() - t0:.0f} s", flush=True)
             for start in STARTS:
                 res = compare_with_p_controller(

@@ -10,7 +10,7 @@ defaults:
   - /rules/reward@reward_rules: paper
   - /rules/controller@controller: paper_sim
   - /rules/exploration@exploration_rules: paper
-  - task: dual_peg           # after the tables: a task may bring its own (dual_peg_robot does)
+  - task: dual_peg
   - reward: fuzzy
   - exploration: feedback
   - _self_

@@ -1,10 +1,10 @@
 # Dual peg-in-hole like the paper's robot platform (Section VI): Table II sizes, aluminium parts,
 # axes 200 mm apart, the robot's limits (80 N, 5 Nm) and K_max = 65, a compliant mount (the
 # paper: "part of the compliance is from the connectors and adapters"), 0.5 mm chamfers and the
-# search-phase start. Select the robot's gains with it: the defaults list below does.
+# search-phase start. Train it with the robot's gains: `mddpg-train exp=robot_task` (which picks
+# this task and rules/controller/paper_robot.yaml), or task=dual_peg_robot
+# rules/controller@controller=paper_robot.
 # Base frame at the bottom of the holes, Z up; lengths in mm, angles in deg, forces in N on the pegs.
-defaults:                                  # Hydra: this task brings the robot's gains
-  - override /rules/controller@_global_.controller: paper_robot
 name: dual_peg_robot
 description: "Xu et al. 2019, Section VI (robot platform), Table II; compliance ours"
 pegs:

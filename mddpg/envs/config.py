@@ -376,7 +376,6 @@ class TaskSchema(Schema):
 
     name: str | None = None
     description: str | None = None
-    defaults: list[Any] | None = None  # Hydra's defaults list (e.g. the gains a task brings)
     pegs: PegsSchema
     holes: HolesSchema
     tool_point_height: NonNeg

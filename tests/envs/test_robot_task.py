@@ -30,10 +30,11 @@ def test_the_task_is_the_robot_platform() -> None:
     assert (t.max_force, t.max_moment, t.k_max, t.goal_depth) == (80.0, 5.0, 65, 40.0)
     assert t.start_mode == "search" and t.robust_after == "search"
     assert t.peg_xy == ((-100.0, 0.0), (100.0, 0.0))
-    cfg = compose_plain("train", ["task=dual_peg_robot"])  # the task brings the robot's gains
+    cfg = compose_plain("train", ["exp=robot_task"])  # the task with the robot's gains
+    assert cfg["task"]["name"] == "dual_peg_robot"
     assert cfg["controller"]["kp"]["z"] == 0.015 and cfg["controller"]["f_ref"]["z"] == 70.0
-    over = compose_plain("train", ["task=dual_peg_robot", "rules/controller@controller=paper_sim"])
-    assert over["controller"]["kp"]["z"] == 0.02  # the command line still wins
+    over = compose_plain("train", ["exp=robot_task", "controller.mode=residual"])
+    assert over["controller"]["mode"] == "residual" and over["controller"]["kp"]["z"] == 0.015
 
 
 def test_the_p_controller_inserts_from_search_starts() -> None:
