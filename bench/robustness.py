@@ -6,7 +6,8 @@
 
 For each action mode, ``--seeds`` agents are trained with ``mddpg-train task=<task>
 rules/controller@controller=<--controller> controller.mode=<mode> seed=<k>`` (on the task's
-default starts, unless an override says otherwise), then each is tested with the P controller from the same start poses (``--tests`` episodes, the paper's 50) from the literal
+default starts, unless an override says otherwise), then each is tested with the P controller
+from the same start poses (``--tests`` episodes, the paper's 50) from the literal
 robustness start and from search-phase starts. Rows: the P controller (pooled over the seeds'
 test runs, which share their start poses) and MDDPG per mode, pooled over seeds: success rate,
 mean steps, peak |F| and peak |M| over the states after each step, plus the range of the
