@@ -16,7 +16,7 @@ from typing import Any
 
 from mddpg.schema import ConfigError, did_you_mean
 
-__all__ = ["format_hydra_error", "hydra_app", "register_run_resolvers"]
+__all__ = ["format_hydra_error", "hydra_app"]
 
 
 def _schema_keys(schema: Any, dotted: str) -> list[str] | None:
@@ -126,40 +126,6 @@ def _first_line(text: str) -> str:
     return re.sub(r"\s+", " ", out)
 
 
-def _resume_dir(resume: Any, default: str) -> str:
-    """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint), or ``default``."""
-    from mddpg.runs.files import run_folder
-
-    return str(run_folder(resume, "resume", "")) if resume else default
-
-
-def _eval_dir(run: Any) -> str:
-    """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
-    from mddpg.runs.files import run_folder
-
-    return str(run_folder(run, "conf/eval.yaml", "run"))
-
-
-def _output_subdir(resume: Any) -> str:
-    """``hydra.output_subdir``: ``.hydra``, or ``.hydra/resume_<time>`` for a resumed run (the
-    run's own ``.hydra/`` is kept as it was)."""
-    import time
-
-    return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}" if resume else ".hydra"
-
-
-def register_run_resolvers() -> None:
-    """``${mddpg_run_dir:${resume},<default>}`` and ``${mddpg_output_subdir:${resume}}``."""
-    from omegaconf import OmegaConf
-
-    if not OmegaConf.has_resolver("mddpg_run_dir"):
-        OmegaConf.register_new_resolver("mddpg_run_dir", _resume_dir)
-    if not OmegaConf.has_resolver("mddpg_eval_dir"):
-        OmegaConf.register_new_resolver("mddpg_eval_dir", _eval_dir)
-    if not OmegaConf.has_resolver("mddpg_output_subdir"):
-        OmegaConf.register_new_resolver("mddpg_output_subdir", _output_subdir)
-
-
 def hydra_app(
     config_name: str, schema: Any = None
 ) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
@@ -178,7 +144,6 @@ def hydra_app(
         from mddpg.config import CONF_DIR, register_resolvers
 
         register_resolvers()
-        register_run_resolvers()
 
         @functools.wraps(task)
         def checked_task(cfg: Any) -> Any:

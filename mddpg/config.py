@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -26,6 +27,7 @@ def register_resolvers() -> None:
     (idempotent; call before ``hydra.main`` or ``initialize_config_dir``)."""
     if not OmegaConf.has_resolver("mddpg_or"):  # the first value that is set: ${mddpg_or:${a},b}
         OmegaConf.register_new_resolver("mddpg_or", lambda value, default: value or default)
+    register_run_resolvers()
     register_plugins()
 
 
@@ -126,12 +128,43 @@ def compose_plain(config_name: str = "train", overrides: Iterable[str] = ()) -> 
     """
     from hydra import compose, initialize_config_dir
 
-    from mddpg.cli import register_run_resolvers
-
     register_resolvers()
-    register_run_resolvers()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         return to_plain(compose(config_name=config_name, overrides=list(overrides)))
+
+
+def _resume_dir(resume: Any, default: str) -> str:
+    """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint), or ``default``."""
+    from mddpg.runs.files import run_folder
+
+    return str(run_folder(resume, "resume", "")) if resume else default
+
+
+def _eval_dir(run: Any) -> str:
+    """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
+    from mddpg.runs.files import run_folder
+
+    return str(run_folder(run, "conf/eval.yaml", "run"))
+
+
+def _output_subdir(resume: Any) -> str:
+    """``hydra.output_subdir``: ``.hydra``, or ``.hydra/resume_<time>`` for a resumed run (the
+    run's own ``.hydra/`` is kept as it was)."""
+    import time
+
+    return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}" if resume else ".hydra"
+
+
+def register_run_resolvers() -> None:
+    """``${mddpg_run_dir:${resume},<default>}`` and ``${mddpg_output_subdir:${resume}}``."""
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("mddpg_run_dir"):
+        OmegaConf.register_new_resolver("mddpg_run_dir", _resume_dir)
+    if not OmegaConf.has_resolver("mddpg_eval_dir"):
+        OmegaConf.register_new_resolver("mddpg_eval_dir", _eval_dir)
+    if not OmegaConf.has_resolver("mddpg_output_subdir"):
+        OmegaConf.register_new_resolver("mddpg_output_subdir", _output_subdir)
 
 
 def to_plain(cfg: DictConfig) -> dict:
