@@ -6,6 +6,9 @@
 #   mddpg-train exp=authors_code                       # the authors' code as one experiment
 #   mddpg-train -m seed=0,1,2,3,4                      # a sweep (multirun)
 #   mddpg-train resume=outputs/train/<run folder> train.episodes=2000
+#   mddpg-train seeds=16                               # seeds 0..15 in lockstep, one process
+#   mddpg-train task=triple_peg init_from=outputs/train/<run folder>   # transfer
+#   mddpg-train -m exp=fig7                            # a paper figure: variants x 20 seeds
 defaults:
   - /rules/reward@reward_rules: paper
   - /rules/controller@controller: paper_sim
@@ -17,7 +20,12 @@ defaults:
   - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
 
 seed: 0
+seeds: 1                     # train seeds seed .. seed+seeds-1 of this config together
+                             # (train.parallel_seeds); each writes <run>/seed_<k>/
 resume: null                 # a run folder to continue (its checkpoint.pt)
+init_from: null              # transfer: a run folder whose actor and critic (and targets)
+                             # start this run; the optimisers start fresh
+init_replay: false           # with init_from: also start from that run's replay buffer
 
 agent:                       # Table I and Section II-C
   actor_hidden: [64, 64]
@@ -42,12 +50,15 @@ train:
   progress: true             # progress bar on stderr
   tensorboard: true          # TensorBoard logs when tensorboard is installed
   threads: 1                 # torch threads (small networks: 1 is fastest)
+  parallel_seeds: ${seeds}   # seeds trained in lockstep in this process (batched env and nets)
 
 eval:
   episodes: 50               # the paper's test runs
   start: random              # random | robustness | search | exact (with pose)
   pose: null                 # for start=exact: [Px, Py, Pz, Ox, Oy, Oz] (mm, deg)
   seed: 12345                # start poses and noise of the final comparison
+  extra_starts: []           # further start modes evaluated at the end, e.g. [robustness]
+                             # (files eval_<start>_episodes.csv, _summary.csv, _forces.png)
 
 hydra:
   job:

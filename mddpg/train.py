@@ -55,6 +55,11 @@ def train(
     out_dir.mkdir(parents=True, exist_ok=True)
     parts = build(cfg, sources)
     start = restore(parts, resume_state) if resume_state is not None else 0
+    if resume_state is None and cfg.get("init_from"):
+        from mddpg.runs.transfer import check_transfer, init_from_run
+
+        source = (sources or {}).get("app", "train config")
+        init_from_run(parts, check_transfer(cfg, source), bool(cfg.get("init_replay")))
     wall = float(resume_state.get("wall_time", 0.0)) if resume_state is not None else 0.0
     t = cfg["train"]
     schedule = Schedule(
@@ -107,19 +112,19 @@ def train(
         out_dir / "curves.png",
         title=f"{out_dir.name}: {parts.env.task.name}",
     )
-    from mddpg.runs.evaluation import compare_with_p_controller
+    from mddpg.runs.evaluation import final_evaluation
 
-    ev = cfg["eval"]
-    return compare_with_p_controller(
-        parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", pose=ev.get("pose")
-    )
+    return final_evaluation(parts, cfg, out_dir)
 
 
 def config_sources(config_name: str = "train") -> dict[str, str]:
     """Labels naming the file each part of the config came from (for error messages)."""
     from mddpg.config import app_source, group_source
 
-    label = app_source(config_name, ("seed", "resume", "agent", "train", "eval"))
+    label = app_source(
+        config_name,
+        ("seed", "seeds", "resume", "init_from", "init_replay", "agent", "train", "eval"),
+    )
     return {
         "app": label,
         "task": group_source("task"),
@@ -173,7 +178,12 @@ def main(cfg: Any) -> dict[str, Any] | None:
         sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
         out_dir = run_dir
     tables = check_config(plain, sources)  # every check before anything is printed or built
+    from mddpg.runs.transfer import check_transfer, transfer_note
+
+    check_transfer(plain, sources["app"])
     summary = config_summary(tables, hc.runtime.choices)
+    if transfer_note(plain):
+        summary += "\n" + transfer_note(plain)
     if resume_state is not None:
         print(f"resuming {out_dir} at episode {resume_state['episode']}")
     print(summary)

@@ -72,6 +72,7 @@ class TrainSchema(Schema):
     progress: Bool
     tensorboard: Bool
     threads: Int = Field(ge=1)
+    parallel_seeds: Int = Field(ge=1, le=256)
 
 
 StartName = Literal["random", "robustness", "search", "exact"]
@@ -85,9 +86,15 @@ class EvalSchema(Schema):
     start: StartName
     seed: Int
     pose: list[Num] | None = None
+    extra_starts: list[Literal["random", "robustness", "search"]] = []
 
     @model_validator(mode="after")
     def _pose(self) -> EvalSchema:
+        if self.start in self.extra_starts:
+            raise Invalid("extra_starts", f"found {self.start!r}, which is eval.start already; "
+                                          "allowed: other start modes")  # fmt: skip
+        if len(set(self.extra_starts)) != len(self.extra_starts):
+            raise Invalid("extra_starts", f"found {self.extra_starts}; allowed: each start once")
         return check_start_pose(self)
 
 
@@ -112,7 +119,10 @@ class TrainAppSchema(Schema):
     """The composed ``conf/train.yaml``; the tables are checked by their own loaders."""
 
     seed: Int
+    seeds: Int = Field(default=1, ge=1, le=256)
     resume: str | None = None
+    init_from: str | None = None
+    init_replay: Bool = False
     agent: AgentSchema
     train: TrainSchema
     eval: EvalSchema
@@ -132,6 +142,12 @@ class TrainAppSchema(Schema):
                 f"found {self.agent.replay_size}; allowed: at least the {needed} transitions "
                 "that agent.batch_size and train.warmup need before the first update",
             )
+        if self.init_replay and not self.init_from:
+            raise Invalid("init_replay", "found true without init_from; allowed: false, or "
+                                         "init_from=<run folder> to start from its replay")  # fmt: skip
+        if self.init_from and self.resume:
+            raise Invalid("init_from", f"found '{self.init_from}' with resume; allowed: one of "
+                                       "them (a resumed run continues from its own checkpoint)")  # fmt: skip
         return self
 
 

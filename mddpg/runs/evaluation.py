@@ -239,3 +239,19 @@ def compare_with_p_controller(
     (out_dir / f"{prefix}_summary.txt").write_text(text + "\n")
     print(text)
     return {name: summarise(traces) for name, traces in results.items()}
+
+
+def final_evaluation(parts: Any, cfg: Mapping[str, Any], out_dir: Path, run_name: str = ""):
+    """The end of a training run: :func:`compare_with_p_controller` from ``eval.start``
+    (files ``eval_*``) and from each of ``eval.extra_starts`` (files ``eval_<start>_*``), the
+    same ``eval.episodes`` and ``eval.seed``. Returns the summaries of ``eval.start``; those of
+    the extra starts are in their files."""
+    ev = cfg["eval"]
+    out = compare_with_p_controller(
+        parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", run_name, ev.get("pose")
+    )
+    for start in ev.get("extra_starts") or ():
+        compare_with_p_controller(
+            parts, ev["episodes"], ev["seed"], start, out_dir, f"eval_{start}", run_name
+        )
+    return out

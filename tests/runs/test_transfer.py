@@ -1,0 +1,109 @@
+"""``init_from=`` (transfer) and ``eval.extra_starts``: what is copied, what is refused."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from mddpg.runs.compose import build, check_config
+from mddpg.runs.files import CHECKPOINT, load_checkpoint
+from mddpg.runs.transfer import TransferError, check_transfer, init_from_run
+from mddpg.schema import ConfigError
+from mddpg.train import train
+from .conftest import TINY, composed
+
+
+@pytest.fixture(scope="module")
+def trained_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("source_run")
+    cfg = composed([*TINY, "eval.extra_starts=[robustness]"])
+    train(cfg, out)
+    return out
+
+
+def test_extra_starts_write_their_files(trained_run):
+    for prefix in ("eval", "eval_robustness"):
+        with (trained_run / f"{prefix}_summary.csv").open() as fh:
+            rows = list(csv.DictReader(fh))
+        assert [r["policy"] for r in rows] == ["mddpg", "p_controller"]
+    with (trained_run / "eval_robustness_episodes.csv").open() as fh:
+        assert len(list(csv.DictReader(fh))) == 4  # 2 episodes x 2 policies
+
+
+def test_init_from_copies_networks_not_optimisers(trained_run):
+    state = load_checkpoint(trained_run / CHECKPOINT)
+    cfg = composed([*TINY, "task=triple_peg", f"init_from={trained_run}"])
+    parts = build(cfg)
+    before = parts.agent.state_dict()
+    init_from_run(parts, check_transfer(cfg, "test"), with_replay=False)
+    after = parts.agent.state_dict()
+    for net in ("actor", "critic", "actor_target", "critic_target"):
+        for key, value in state["agent"][net].items():
+            assert torch.equal(after[net][key], value), (net, key)
+    assert after["n_updates"] == 0
+    assert after["actor_opt"]["state"] == before["actor_opt"]["state"]  # fresh optimiser
+    assert len(parts.replay) == 0
+    obs = np.zeros((3, 12), np.float32)
+    np.testing.assert_allclose(parts.agent.act(obs), parts.agent.act_reference(obs), atol=1e-6)
+
+
+def test_init_replay_copies_the_buffer(trained_run):
+    state = load_checkpoint(trained_run / CHECKPOINT)
+    cfg = composed([*TINY, f"init_from={trained_run}", "init_replay=true"])
+    parts = build(cfg)
+    init_from_run(parts, check_transfer(cfg, "test"), with_replay=True)
+    assert len(parts.replay) == state["replay"]["size"] > 0
+    np.testing.assert_array_equal(parts.replay.state_dict()["obs"], state["replay"]["obs"])
+
+
+def test_a_transferred_run_trains_and_says_so(trained_run, tmp_path):
+    cfg = composed([*TINY, "task=single_peg", f"init_from={trained_run}"])
+    summary = train(cfg, tmp_path)
+    assert set(summary) == {"mddpg", "p_controller"}
+
+
+@pytest.mark.parametrize(
+    ("override", "key", "text"),
+    [
+        ("agent.actor_hidden=[32]", "init_from", "actor_hidden=[64, 64], this run has"),
+        ("agent.batch_norm=false", "init_from", "batch_norm=True"),
+    ],
+)
+def test_network_mismatch_is_one_error(trained_run, override, key, text):
+    cfg = composed([*TINY, f"init_from={trained_run}", override])
+    with pytest.raises(TransferError) as err:
+        check_transfer(cfg, "conf/train.yaml")
+    assert err.value.key == key and text in str(err.value)
+    assert "allowed: a run with the same network sizes" in str(err.value)
+
+
+def test_replay_size_must_match_with_init_replay(trained_run):
+    cfg = composed([*TINY, f"init_from={trained_run}", "init_replay=true", "agent.replay_size=999"])
+    with pytest.raises(TransferError, match="replay_size=10000, this run has agent.replay_size=999"):
+        check_transfer(cfg, "conf/train.yaml")
+
+
+def test_missing_folder_and_bad_combinations(tmp_path):
+    with pytest.raises(ConfigError, match="init_from: found .*no checkpoint.pt there"):
+        check_transfer(composed([f"init_from={tmp_path}"]), "conf/train.yaml")
+    with pytest.raises(ConfigError, match="init_replay: found true without init_from"):
+        check_config(composed(["init_replay=true"]), {"app": "conf/train.yaml"})
+    with pytest.raises(ConfigError, match="init_from: found .* with resume"):
+        check_config(composed([f"init_from={tmp_path}", f"resume={tmp_path}"]))
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        ("[random]", "eval.extra_starts: found 'random', which is eval.start already"),
+        ("[search,search]", "allowed: each start once"),
+        ("[exact]", "eval.extra_starts[0]: found the text 'exact'; allowed: random | robustness"),
+    ],
+)
+def test_extra_starts_errors(value, text):
+    with pytest.raises(ConfigError) as err:
+        check_config(composed([f"eval.extra_starts={value}"]))
+    assert text in str(err.value)
