@@ -18,6 +18,8 @@ defaults:
   - exploration: feedback
   - _self_
   - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
+  - variant: null            # one variant of the paper's experiments (conf/variant/*.yaml);
+                             # exp=fig7 etc. sweep over them
 
 seed: 0
 seeds: 1                     # train seeds seed .. seed+seeds-1 of this config together

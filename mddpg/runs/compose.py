@@ -143,11 +143,17 @@ class TrainAppSchema(Schema):
                 "that agent.batch_size and train.warmup need before the first update",
             )
         if self.init_replay and not self.init_from:
-            raise Invalid("init_replay", "found true without init_from; allowed: false, or "
-                                         "init_from=<run folder> to start from its replay")  # fmt: skip
+            raise Invalid(
+                "init_replay",
+                "found true without init_from; allowed: false, or init_from=<run folder> to "
+                "start from its replay",
+            )
         if self.init_from and self.resume:
-            raise Invalid("init_from", f"found '{self.init_from}' with resume; allowed: one of "
-                                       "them (a resumed run continues from its own checkpoint)")  # fmt: skip
+            raise Invalid(
+                "init_from",
+                f"found '{self.init_from}' with resume; allowed: one of them (a resumed run "
+                "continues from its own checkpoint)",
+            )
         return self
 
 

@@ -13,6 +13,7 @@ from mddpg.runs.files import CHECKPOINT, load_checkpoint
 from mddpg.runs.transfer import TransferError, check_transfer, init_from_run
 from mddpg.schema import ConfigError
 from mddpg.train import train
+
 from .conftest import TINY, composed
 
 
@@ -82,7 +83,8 @@ def test_network_mismatch_is_one_error(trained_run, override, key, text):
 
 def test_replay_size_must_match_with_init_replay(trained_run):
     cfg = composed([*TINY, f"init_from={trained_run}", "init_replay=true", "agent.replay_size=999"])
-    with pytest.raises(TransferError, match="replay_size=10000, this run has agent.replay_size=999"):
+    text = "replay_size=10000, this run has agent.replay_size=999"
+    with pytest.raises(TransferError, match=text):
         check_transfer(cfg, "conf/train.yaml")
 
 

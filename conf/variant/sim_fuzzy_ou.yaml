@@ -1,0 +1,7 @@
+# @package _global_
+# Fig. 7 (a, b) and Fig. 8 (c, d): fuzzy reward, plain OU action noise.
+# dual_peg, the paper's simulation (Section V): 1000 episodes, 50 updates every 10 episodes.
+defaults:
+  - override /task: dual_peg
+  - override /reward: fuzzy
+  - override /exploration: ou

@@ -1,0 +1,7 @@
+# @package _global_
+# Fig. 7 (c, d) and Fig. 8 (a, b): fuzzy reward, plain parameter noise.
+# dual_peg, the paper's simulation (Section V): 1000 episodes, 50 updates every 10 episodes.
+defaults:
+  - override /task: dual_peg
+  - override /reward: fuzzy
+  - override /exploration: param
