@@ -20,6 +20,7 @@ defaults:
   - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
   - variant: null            # one variant of the paper's experiments (conf/variant/*.yaml);
                              # exp=fig7 etc. sweep over them
+  - override hydra/launcher: joblib   # -m: one job per core (conf/hydra/launcher/ for others)
 
 seed: 0
 seeds: 1                     # train seeds seed .. seed+seeds-1 of this config together
@@ -28,6 +29,9 @@ resume: null                 # a run folder to continue (its checkpoint.pt)
 init_from: null              # transfer: a run folder whose actor and critic (and targets)
                              # start this run; the optimisers start fresh
 init_replay: false           # with init_from: also start from that run's replay buffer
+objective: null              # for sweepers that minimise the app's return (exp=tune_exploration):
+                             # steps = IQM of the last-100 training episodes' steps over the seeds,
+                             # a failure counting 2 K_max (mddpg/runs/objective.py)
 
 agent:                       # Table I and Section II-C
   actor_hidden: [64, 64]

@@ -123,7 +123,17 @@ def config_sources(config_name: str = "train") -> dict[str, str]:
 
     label = app_source(
         config_name,
-        ("seed", "seeds", "resume", "init_from", "init_replay", "agent", "train", "eval"),
+        (
+            "seed",
+            "seeds",
+            "resume",
+            "init_from",
+            "init_replay",
+            "objective",
+            "agent",
+            "train",
+            "eval",
+        ),
     )
     return {
         "app": label,
@@ -189,7 +199,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
     print(summary)
     (out_dir / "config_summary.txt").write_text(summary + "\n")
     try:
-        return train(plain, out_dir, sources, resume_state)
+        summary = train(plain, out_dir, sources, resume_state)
     except KeyboardInterrupt:
         state = out_dir / CHECKPOINT
         done = load_checkpoint(state)["episode"] if state.is_file() else 0
@@ -199,6 +209,14 @@ def main(cfg: Any) -> dict[str, Any] | None:
         ) from None
     except FloatingPointError as exc:
         raise SystemExit(f"error: {exc}") from None
+    if plain.get("objective") == "steps":  # what a sweeper minimises
+        from mddpg.runs.objective import steps_objective
+
+        files = sorted(out_dir.glob("seed_*/" + METRICS)) or [out_dir / METRICS]
+        value = steps_objective(files, tables.task.k_max)
+        log.info("objective steps = %.4g (%d seed(s))", value, len(files))
+        return value
+    return summary
 
 
 if __name__ == "__main__":

@@ -123,6 +123,7 @@ class TrainAppSchema(Schema):
     resume: str | None = None
     init_from: str | None = None
     init_replay: Bool = False
+    objective: Literal["steps"] | None = None
     agent: AgentSchema
     train: TrainSchema
     eval: EvalSchema
