@@ -57,6 +57,8 @@ train:
   tensorboard: true          # TensorBoard logs when tensorboard is installed
   threads: 1                 # torch threads (small networks: 1 is fastest)
   parallel_seeds: ${seeds}   # seeds trained in lockstep in this process (batched env and nets)
+  async_updates: false       # updates in a learner thread beside the collection (the robot:
+                             # a round overlaps the next episode; mddpg/runs/async_loop.py)
 
 eval:
   episodes: 50               # the paper's test runs

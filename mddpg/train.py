@@ -53,7 +53,8 @@ def train(
     from tqdm import tqdm
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    parts = build(cfg, sources)
+    asynchronous = bool(cfg["train"].get("async_updates"))
+    parts = build(cfg, sources, acting_copy=asynchronous)
     start = restore(parts, resume_state) if resume_state is not None else 0
     if resume_state is None and cfg.get("init_from"):
         from mddpg.runs.transfer import check_transfer, init_from_run
@@ -97,7 +98,12 @@ def train(
 
     began = time.perf_counter()
     try:
-        wall = train_loop(parts, schedule, metrics, start, wall, checkpoint, bar)
+        if asynchronous:
+            from mddpg.runs.async_loop import train_loop_async
+
+            wall = train_loop_async(parts, schedule, metrics, start, wall, checkpoint, bar)
+        else:
+            wall = train_loop(parts, schedule, metrics, start, wall, checkpoint, bar)
         checkpoint(schedule.episodes, wall)
     finally:
         bar.close()

@@ -13,6 +13,7 @@ shape is ``conf/train.yaml``::
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -30,6 +31,7 @@ __all__ = [
     "Tables",
     "build",
     "check_config",
+    "sync_acting_actor",
     "make_action_map",
 ]
 
@@ -73,6 +75,7 @@ class TrainSchema(Schema):
     tensorboard: Bool
     threads: Int = Field(ge=1)
     parallel_seeds: Int = Field(ge=1, le=256)
+    async_updates: Bool = False
 
 
 StartName = Literal["random", "robustness", "search", "exact"]
@@ -180,6 +183,7 @@ class Parts:
     explorer: Any  # mddpg.exploration.Explorer
     normalize: Any  # mddpg.agent.BoundsNormalizer
     sample_rng: Any  # numpy Generator for replay sampling
+    acting_actor: Any = None  # the explorer's own copy of the actor (asynchronous loop), or None
 
 
 def _label(sources: Mapping[str, str], key: str, default: str) -> str:
@@ -246,9 +250,19 @@ def make_action_map(controller: Any = "paper_sim") -> Any:
     )
 
 
-def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> Parts:
+def build(
+    cfg: Mapping[str, Any],
+    sources: Mapping[str, str] | None = None,
+    acting_copy: bool = False,
+    env: Any = None,
+) -> Parts:
     """Check ``cfg`` (:func:`check_config`), then build environment, reward, agent, replay,
-    explorer and normaliser. Seeds derive from ``cfg["seed"]`` only."""
+    explorer and normaliser. Seeds derive from ``cfg["seed"]`` only.
+
+    ``acting_copy``: the explorer acts with a copy of the actor (``Parts.acting_actor``) that
+    follows the agent's actor only when :func:`sync_acting_actor` says so (the asynchronous
+    loop: the learner thread updates the agent while the collector acts). ``env``: a callable
+    ``(task, action_map, reward) -> env`` used instead of the simulator (the robot)."""
     import numpy as np
 
     from mddpg.agent import DDPG, BoundsNormalizer, DDPGConfig, NetworkConfig, ReplayBuffer
@@ -268,7 +282,7 @@ def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> P
         max_force=t.task.max_force,
         max_moment=t.task.max_moment,
     )
-    env = PegInHoleEnv(t.task, make_action_map(t.controller), reward)
+    env = (env or PegInHoleEnv)(t.task, make_action_map(t.controller), reward)
     net = NetworkConfig(
         obs_dim=OBS_DIM,
         act_dim=ACT_DIM,
@@ -295,14 +309,23 @@ def build(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> P
     )
     replay = ReplayBuffer(obs_dim=OBS_DIM, act_dim=ACT_DIM, capacity=a.replay_size)
     rngs = np.random.SeedSequence([seed, 7]).spawn(2)
+    acting = copy.deepcopy(agent.actor) if acting_copy else None
     explorer = make_exploration(
         t.app.exploration.kind,
         t.exploration,
-        actor=agent.actor,
+        actor=agent.actor if acting is None else acting,
         action_bound=t.controller.b,
         gamma=a.gamma,
         rng=np.random.default_rng(rngs[0]),
         snapshot=folded_policy,
     )
     normalize = BoundsNormalizer(np.asarray(t.task.obs_low), np.asarray(t.task.obs_high))
-    return Parts(env, reward, agent, replay, explorer, normalize, np.random.default_rng(rngs[1]))
+    sample_rng = np.random.default_rng(rngs[1])
+    return Parts(env, reward, agent, replay, explorer, normalize, sample_rng, acting)
+
+
+def sync_acting_actor(parts: Parts) -> None:
+    """Copy the agent's actor (weights and batch-norm statistics) into ``parts.acting_actor``
+    (in place: the explorer's fast policy and perturbed copy follow); a no-op without one."""
+    if parts.acting_actor is not None:
+        parts.acting_actor.load_state_dict(parts.agent.actor.state_dict())
