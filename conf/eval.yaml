@@ -3,9 +3,15 @@
 #   mddpg-eval run=outputs/train/<run folder> start=robustness   # the robustness test
 # Results go to <run folder>/eval/<start>_<time>/: eval_<start>_episodes.csv, _summary.csv/.txt,
 # _forces.png.
+#   mddpg-eval env=robot run=<run folder> robot.port=50010       # on a robot (search starts)
+defaults:
+  - env: null            # robot: evaluate on a robot (conf/env/robot.yaml); null: the run's env
+  - _self_
+
 run: null
 episodes: 50
-start: random            # random | robustness | search | exact (with pose)
+start: ${oc.select:eval.start,random}   # random | robustness | search | exact (with pose);
+                         # env=robot: search (a robot has no random starts)
 pose: null               # for start=exact: [Px, Py, Pz, Ox, Oy, Oz] (mm, deg)
 seed: 12345
 

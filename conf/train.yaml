@@ -17,6 +17,7 @@ defaults:
   - reward: fuzzy
   - exploration: feedback
   - _self_
+  - env: sim                 # sim | robot (conf/env/robot.yaml: a robot over TCP/IP)
   - exp: null                # a whole experiment (conf/exp/*.yaml), e.g. exp=authors_code
   - variant: null            # one variant of the paper's experiments (conf/variant/*.yaml);
                              # exp=fig7 etc. sweep over them

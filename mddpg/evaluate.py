@@ -34,6 +34,10 @@ class EvalAppSchema(Schema):
     start: StartName
     seed: Int
     pose: list[Num] | None = None
+    env: dict[str, Any] | None = None  # env=robot: where to evaluate (else the run's own env)
+    robot: dict[str, Any] | None = None
+    train: dict[str, Any] | None = None  # set by conf/env/robot.yaml for training; unused here
+    eval: dict[str, Any] | None = None
 
     @model_validator(mode="after")
     def _pose(self) -> EvalAppSchema:
@@ -41,16 +45,29 @@ class EvalAppSchema(Schema):
 
 
 def evaluate_run(
-    run_dir: Path, episodes: int, start: str, seed: int, out_dir: Path, pose: Any = None
+    run_dir: Path,
+    episodes: int,
+    start: str,
+    seed: int,
+    out_dir: Path,
+    pose: Any = None,
+    env: dict[str, Any] | None = None,
 ) -> Any:
-    """Rebuild ``run_dir``'s parts from its checkpoint (weights restored) and compare."""
+    """Rebuild ``run_dir``'s parts from its checkpoint (weights restored) and compare; ``env``
+    (``{"env": {...}, "robot": {...}}``) replaces the run's own env (e.g. a simulation run
+    tested on the robot)."""
+    from mddpg.robot.config import env_factory
     from mddpg.runs.compose import build
     from mddpg.runs.evaluation import compare_with_p_controller
     from mddpg.runs.files import CHECKPOINT, load_checkpoint, restore
 
     state = load_checkpoint(run_dir / CHECKPOINT)
     saved = dict(state["config"])
-    parts = build(saved, {"app": f"{run_dir / CHECKPOINT} (the run's config)"})
+    source = f"{run_dir / CHECKPOINT} (the run's config)"
+    if env is not None:
+        saved.update(env)
+        source = "conf/eval.yaml (env)"
+    parts = build(saved, {"app": source}, env=env_factory(saved, source))
     restore(parts, state)
     summaries = compare_with_p_controller(
         parts, episodes, seed, start, out_dir, f"eval_{start}", run_dir.name, pose
@@ -69,7 +86,8 @@ def main(cfg: Any) -> None:
     app = validate(EvalAppSchema, to_plain(cfg), "conf/eval.yaml")  # run: checked by Hydra's
     # run dir resolver (mddpg.cli), before any folder is made
     out_dir = Path(HydraConfig.get().runtime.output_dir)
-    evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir, app.pose)
+    env = None if app.env is None else {"env": app.env, "robot": app.robot}
+    evaluate_run(Path(app.run), app.episodes, app.start, app.seed, out_dir, app.pose, env)
 
 
 if __name__ == "__main__":

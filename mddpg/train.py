@@ -54,7 +54,10 @@ def train(
 
     out_dir.mkdir(parents=True, exist_ok=True)
     asynchronous = bool(cfg["train"].get("async_updates"))
-    parts = build(cfg, sources, acting_copy=asynchronous)
+    from mddpg.robot.config import env_factory
+
+    robot_env = env_factory(cfg, (sources or {}).get("app", "train config"))
+    parts = build(cfg, sources, acting_copy=asynchronous, env=robot_env)
     start = restore(parts, resume_state) if resume_state is not None else 0
     if resume_state is None and cfg.get("init_from"):
         from mddpg.runs.transfer import check_transfer, init_from_run

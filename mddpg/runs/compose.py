@@ -136,6 +136,8 @@ class TrainAppSchema(Schema):
     reward_rules: dict[str, Any]
     exploration: ExplorationKindSchema
     exploration_rules: dict[str, Any]
+    env: dict[str, Any] = {"kind": "sim"}
+    robot: dict[str, Any] | None = None
 
     @model_validator(mode="after")
     def _replay_holds_a_batch(self) -> TrainAppSchema:
@@ -223,6 +225,12 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     bounds = parse_bounds(
         cfg["exploration_rules"], source=_label(sources, "exploration_rules", "exploration_rules")
     )
+    if (cfg.get("env") or {}).get("kind", "sim") != "sim":
+        from mddpg.robot.config import check_robot, safety_config
+
+        robot = check_robot(cfg, _label(sources, "app", "train config"))
+        if robot is not None:
+            safety_config(robot, task, _label(sources, "app", "train config"))
     return Tables(app, task, controller, table, bounds)
 
 

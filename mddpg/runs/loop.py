@@ -87,6 +87,8 @@ def run_episode(parts: Parts, seed: int) -> dict[str, Any]:
     while True:
         a = explorer.act(s)
         obs, r, terminated, truncated, info = env.step(a)
+        if info.get("discard"):  # a robot step without a next state (a link fault): not stored
+            break
         s_next = norm(obs)
         parts.replay.add(s, a, r, s_next, terminated)
         if wants_feedback:  # Eq. 12: r_t against the expert's reward estimated from step t-1

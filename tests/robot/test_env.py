@@ -1,0 +1,117 @@
+"""RobotEnv over the virtual robot (127.0.0.1, latency 0): search phase, the simulator's info,
+safety stops with retreat, link faults, training and evaluation through the apps' code."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from mddpg.config import compose_plain
+from mddpg.envs import load_task
+from mddpg.envs.gym_env import PegInHoleEnv
+from mddpg.robot.config import env_factory
+from mddpg.runs.compose import build, make_action_map
+
+from .conftest import FAST
+
+TASK = "dual_peg_robot"
+
+
+def robot_cfg(port: int, *more: str) -> dict:
+    fast = [f"robot.{k}={v}" for k, v in FAST.items()]
+    overrides = ["env=robot", "exp=robot_task", f"robot.port={port}", "train.progress=false",
+                 "train.tensorboard=false", *fast, *more]  # fmt: skip
+    return compose_plain("train", overrides)
+
+
+def make_env(port: int, *more: str):
+    cfg = robot_cfg(port, *more)
+    parts = build(cfg, env=env_factory(cfg, "test"))
+    return parts.env, parts
+
+
+def run_p_controller(env, seed: int):
+    obs, info = env.reset(seed=seed)
+    infos = [info]
+    while True:
+        obs, r, term, trunc, info = env.step(np.zeros(6))
+        infos.append(info)
+        if term or trunc:
+            return infos
+
+
+def test_the_search_phase_starts_in_contact(make_robot):
+    robot = make_robot(TASK)
+    env, _ = make_env(robot.port)
+    task = env.task
+    lo, hi = task.start_search.force_range
+    obs, info = env.reset(seed=3)
+    assert lo <= np.abs(obs[6:9]).max() <= hi
+    assert info["search_steps"] >= 1
+    # the search descended from HOME by steps of 0.06 mm (plus the constant noise)
+    requests = robot.stats.requests
+    assert requests["HOME"] >= 1 and requests["MOVE"] >= info["search_steps"]
+    env.close()
+
+
+def test_info_has_every_key_of_the_simulated_env(make_robot):
+    robot = make_robot(TASK)
+    env, parts = make_env(robot.port)
+    sim = PegInHoleEnv(load_task(TASK), make_action_map(parts.env.action_map.table))
+    sim.reset(seed=0)
+    _, _, _, _, sim_info = sim.step(np.zeros(6))
+    infos = run_p_controller(env, seed=0)
+    assert set(sim_info) - {"solve_converged", "solve_residual", "solve_iters"} <= set(infos[-1])
+    assert infos[-1]["success"] and infos[-1]["reason"] == "success"  # the P controller inserts
+    assert 20 <= infos[-1]["steps"] <= 65
+    assert all(np.isfinite(i["link_latency"]) for i in infos[1:])
+    env.close()
+
+
+def test_a_force_spike_stops_retreats_and_keeps_the_episode(make_robot):
+    robot = make_robot(TASK, faults={"spike_force": {"at": [30], "verbs": ["MOVE"]}})
+    env, _ = make_env(robot.port)
+    infos = run_p_controller(env, seed=1)
+    last = infos[-1]
+    assert last["failed"] and last["reason"] == "force_limit"
+    assert len(infos) >= 2  # the steps before it were returned (and stored by the loop)
+    retreat = env.safety.cfg.retreat  # 3 mm back up along +Z, in steps of at most 1 mm
+    assert robot.stats.requests["STOP"] >= 1
+    lifted = robot.sim.pose[0][2] - env.stop_pose[2]
+    assert lifted == pytest.approx(retreat, abs=0.05)  # the task's action noise
+    env.close()
+
+
+def test_a_nan_reading_is_a_sensor_fault_stop(make_robot):
+    robot = make_robot(TASK, faults={"nan_force": {"at": [25], "verbs": ["MOVE"]}})
+    env, _ = make_env(robot.port)
+    last = run_p_controller(env, seed=2)[-1]
+    assert last["failed"] and last["reason"] == "sensor_fault"
+    env.close()
+
+
+def test_a_dead_link_mid_episode_ends_it_as_a_link_fault(make_robot):
+    robot = make_robot(TASK)
+    env, _ = make_env(robot.port)
+    env.reset(seed=0)
+    env.step(np.zeros(6))
+    robot.stop()  # the robot goes away
+    obs, r, term, trunc, info = env.step(np.zeros(6))
+    assert info["reason"] == "link_fault" and info["discard"] and trunc and not term
+    env.close()
+
+
+def test_training_and_evaluation_over_the_link(make_robot, tmp_path):
+    from mddpg.train import train
+
+    robot = make_robot(TASK)
+    cfg = robot_cfg(robot.port, "train.episodes=3", "train.updates=5", "eval.episodes=2",
+                    "eval.extra_starts=[robustness]")  # fmt: skip
+    summary = train(cfg, tmp_path)
+    assert set(summary) == {"mddpg", "p_controller"}
+    with (tmp_path / "metrics.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["episode"]) for r in rows] == [0, 1, 2]
+    assert (tmp_path / "eval_robustness_summary.csv").is_file()

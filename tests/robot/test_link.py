@@ -1,0 +1,269 @@
+"""RobotLink over real sockets on 127.0.0.1: handshake, sequence checks, typed errors,
+retries, heartbeat, latency. Faults of the virtual robot are in test_faults.py."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from mddpg.robot import (
+    FrameError,
+    LinkClosed,
+    LinkConfig,
+    LinkError,
+    LinkTimeout,
+    ProtocolError,
+    RobotError,
+    RobotLink,
+    VersionMismatch,
+)
+from mddpg.robot import protocol as P
+from mddpg.schema import ConfigError
+
+from .conftest import FAST, CloseAfter, state_bytes
+
+
+def free_port() -> int:
+    """A port on 127.0.0.1 with nothing listening (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_handshake_gives_the_robots_limits(make_robot, make_link) -> None:
+    robot = make_robot(watchdog=7.5, limits={"translation": 0.8, "rotation": 0.25})
+    link = make_link(robot.port)
+    hello = link.connect()
+    assert (hello.name, hello.version, hello.kind) == ("mddpg", 1, "virtual")
+    assert (hello.watchdog, hello.max_translation, hello.max_rotation) == (7.5, 0.8, 0.25)
+    assert link.server == hello and link.connected
+    assert link.stats.connects == 1 and robot.stats.requests["HELLO"] == 1
+
+
+def test_version_mismatch_is_not_retried(fake_robot, make_link) -> None:
+    hello = lambda f: P.encode_reply(P.HelloReply(f.seq, "mddpg", 2, "fake", 10, 1, 0.5))  # noqa: E731
+    fake = fake_robot(lambda f, s: None, hello=hello)
+    link = make_link(fake.port)
+    with pytest.raises(VersionMismatch, match="speaks mddpg 2; this link speaks mddpg 1"):
+        link.get()
+    assert fake.verbs() == ["HELLO"] and not link.connected
+
+
+def test_robot_refusing_our_version(fake_robot, make_link) -> None:
+    refuse = lambda f: P.encode_reply(P.ErrorReply(f.seq, "VERSION", "this robot speaks mddpg 3"))  # noqa: E731
+    fake = fake_robot(lambda f, s: None, hello=refuse)
+    with pytest.raises(
+        VersionMismatch, match="refused protocol mddpg 1: this robot speaks mddpg 3"
+    ):
+        make_link(fake.port).connect()
+
+
+def test_a_server_that_speaks_something_else(fake_robot, make_link) -> None:
+    fake = fake_robot(lambda f, s: None, hello=lambda f: b"SSH-2.0-OpenSSH_9.6\r\n")
+    link = make_link(fake.port, retries=1)
+    with pytest.raises(FrameError, match=r"damaged reply: no checksum .*\(after 1 retries\)"):
+        link.connect()
+    assert fake.connections == 2  # each handshake on a fresh connection
+
+
+def test_connection_refused_is_typed_and_fast(make_link) -> None:
+    link = make_link(free_port(), retries=2)
+    t0 = time.monotonic()
+    with pytest.raises(LinkClosed, match="cannot connect to 127.0.0.1") as exc:
+        link.ping()
+    assert time.monotonic() - t0 < 1.0
+    assert isinstance(exc.value.__cause__, OSError)
+    assert not isinstance(exc.value, OSError)
+    assert link.stats.closed == 3 and link.stats.retries == 2
+
+
+def test_a_silent_robot_times_out_within_the_bound(fake_robot, make_link) -> None:
+    fake = fake_robot(lambda f, s: None)  # answers HELLO, then nothing
+    link = make_link(fake.port, timeout=0.1, retries=2)
+    t0 = time.monotonic()
+    with pytest.raises(LinkTimeout, match=r"GET \d+: no reply .* within 0.1 s \(after 2 retries\)"):
+        link.get()
+    elapsed = time.monotonic() - t0
+    assert 0.3 <= elapsed < 1.0  # 3 attempts of 0.1 s
+    assert fake.verbs() == ["HELLO", "GET", "GET", "GET"]
+    seqs = [f.seq for f in fake.frames]
+    assert len(set(seqs)) == 4  # every resend has a new sequence number
+    assert link.stats.timeouts == 3 and not link.connected
+
+
+def test_a_stale_reply_is_discarded_and_counted(fake_robot, make_link) -> None:
+    def respond(frame: P.Frame, session: dict) -> bytes:
+        return state_bytes(frame.seq - 1, z=1.0) + state_bytes(frame.seq, z=2.0)
+
+    link = make_link(fake_robot(respond).port)
+    state = link.get()
+    assert state.pose[2] == 2.0 and state.seq == 2
+    assert link.stats.stale_replies == 1 and link.stats.replies == 2  # HELLO and GET
+
+
+def test_only_wrong_sequence_numbers_time_out(fake_robot, make_link) -> None:
+    fake = fake_robot(lambda f, s: state_bytes(f.seq + 7))
+    link = make_link(fake.port, timeout=0.1, retries=1)
+    with pytest.raises(LinkTimeout):
+        link.get()
+    assert link.stats.stale_replies == 2
+
+
+def test_robot_errors_carry_the_code_and_are_not_retried(fake_robot, make_link) -> None:
+    fake = fake_robot(lambda f, s: P.encode_reply(P.ErrorReply(f.seq, "UNSUPPORTED", "no RESET")))
+    link = make_link(fake.port)
+    with pytest.raises(RobotError) as exc:
+        link.reset("random", seed=3)
+    err = exc.value
+    assert (err.code, err.text, err.seq, err.verb) == ("UNSUPPORTED", "no RESET", 2, "RESET")
+    assert str(err) == "the robot refused RESET (seq 2): UNSUPPORTED: no RESET"
+    assert fake.verbs() == ["HELLO", "RESET"]
+
+
+def test_an_unexpected_reply_kind_is_a_protocol_error(fake_robot, make_link) -> None:
+    link = make_link(fake_robot(lambda f, s: P.encode_reply(P.Pong(f.seq))).port)
+    with pytest.raises(ProtocolError, match="GET 2: the robot answered Pong; allowed: StateReply"):
+        link.get()
+
+
+def test_robot_closing_mid_reply_is_reconnected(fake_robot, make_link) -> None:
+    def respond(frame: P.Frame, session: dict) -> bytes:
+        if fake.connections == 1:
+            return CloseAfter(state_bytes(frame.seq)[:20])  # half a line, then hang up
+        return state_bytes(frame.seq, z=3.0)
+
+    fake = fake_robot(respond)
+    link = make_link(fake.port)
+    assert link.get().pose[2] == 3.0
+    assert link.stats.reconnects == 1 and link.stats.closed == 1
+    assert fake.verbs() == ["HELLO", "GET", "HELLO", "GET"]
+
+
+def test_settings_are_validated() -> None:
+    with pytest.raises(ConfigError, match="RobotLink: timeout: found the number -1; allowed: a "
+                       "number > 0"):  # fmt: skip
+        RobotLink("127.0.0.1", 50007, timeout=-1)
+    with pytest.raises(ConfigError, match=r"conf/env/robot.yaml: robot.retrys: unknown key.*"
+                       r"\(did you mean 'retries'\?\)"):  # fmt: skip
+        RobotLink.from_config({"retrys": 3}, "conf/env/robot.yaml", "robot")
+    cfg = LinkConfig(port=50010, timeout=0.5)
+    assert RobotLink.from_config(cfg).address == ("127.0.0.1", 50010)
+
+
+def test_every_failure_is_a_link_error() -> None:
+    from mddpg.robot import errors
+
+    for name in errors.__all__:
+        kind = getattr(errors, name)
+        assert issubclass(kind, LinkError), name
+        assert not issubclass(kind, OSError | ConfigError), name
+
+
+def test_state_latency_and_stats(make_robot, make_link) -> None:
+    robot = make_robot(latency=0.05)
+    link = make_link(robot.port)
+    state = link.move([0, 0, -0.06, 0, 0, 0])
+    assert state.verb == "MOVE" and not state.recovered
+    assert 0.05 <= state.latency < 0.4
+    lat = link.stats.latency["MOVE"]
+    assert lat.count == 1 and lat.last == state.latency == lat.max
+    assert link.stats.latency["GET"].count == 1  # the pose before the first MOVE
+    assert link.stats.as_dict()["latency_move_mean"] == state.latency
+    assert state.obs.shape == (12,) and not state.pose.flags.writeable
+
+
+def test_bad_motions_are_refused_before_sending(make_robot, make_link) -> None:
+    robot = make_robot()
+    link = make_link(robot.port)
+    with pytest.raises(ValueError, match="found nan"):
+        link.move([0, 0, np.nan, 0, 0, 0])
+    with pytest.raises(ValueError, match="found 3 numbers"):
+        link.move([0, 0, 0])
+    with pytest.raises(ValueError, match="found mode 'No Mode'"):
+        link.reset("No Mode")
+    assert robot.stats.requests["MOVE"] == 0 and robot.stats.requests["RESET"] == 0
+
+
+def test_limit_is_the_robots_error_and_nothing_moves(make_robot, make_link) -> None:
+    robot = make_robot(limits={"translation": 0.5, "rotation": 0.1})
+    link = make_link(robot.port)
+    before = link.get()
+    with pytest.raises(RobotError, match="LIMIT: dz -0.6 mm beyond 0.5 mm") as exc:
+        link.move([0, 0, -0.6, 0, 0, 0])
+    assert exc.value.code == "LIMIT"
+    with pytest.raises(RobotError, match="LIMIT: ay 0.2 deg beyond 0.1 deg"):
+        link.move([0, 0, 0, 0, 0.2, 0])
+    assert int(robot.sim.steps[0]) == 0
+    np.testing.assert_array_equal(link.get().pose, before.pose)
+
+
+def test_heartbeat_keeps_the_watchdog_quiet(make_robot, make_link) -> None:
+    robot = make_robot(watchdog=0.3)
+    link = make_link(robot.port, heartbeat=0.05)
+    link.connect()
+    time.sleep(0.6)
+    assert robot.stats.watchdog_stops == 0
+    assert link.stats.heartbeats >= 4 and robot.stats.requests["PING"] == link.stats.heartbeats
+    link.get()
+    assert link.stats.reconnects == 0
+
+
+def test_heartbeat_is_capped_by_the_watchdog(make_robot, make_link) -> None:
+    robot = make_robot(watchdog=0.15)  # a third: a PING every 0.05 s at least
+    link = make_link(robot.port, heartbeat=10.0)
+    link.connect()
+    time.sleep(0.5)
+    assert robot.stats.watchdog_stops == 0 and link.stats.heartbeats >= 3
+
+
+def test_without_heartbeat_the_watchdog_drops_us_and_we_reconnect(make_robot, make_link) -> None:
+    robot = make_robot(watchdog=0.2)
+    link = make_link(robot.port, heartbeat=0)
+    link.connect()
+    time.sleep(0.45)
+    assert robot.stats.watchdog_stops == 1 and robot.controller.stops == 1
+    state = link.get()  # the first try finds the connection closed: reconnect, handshake
+    assert state.finite
+    assert link.stats.reconnects == 1 and link.stats.closed == 1
+
+
+def test_one_outstanding_request_across_threads(make_robot, make_link) -> None:
+    robot = make_robot(latency=0.01)
+    link = make_link(robot.port, heartbeat=0.01)
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            for _ in range(10):
+                link.move([0, 0, 0.001, 0, 0, 0])
+                link.get()
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=work) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=10)
+    assert not errors
+    assert int(robot.sim.steps[0]) == 30  # every MOVE executed exactly once
+    assert link.stats.stale_replies == 0 and link.stats.retries == 0
+
+
+def test_close_is_idempotent_and_a_closed_link_reconnects(make_robot, make_link) -> None:
+    robot = make_robot()
+    link = make_link(robot.port, heartbeat=0.05)
+    link.get()
+    link.close()
+    link.close()
+    assert not link.connected
+    link.get()
+    assert link.stats.connects == 2 and robot.stats.connections == 2
+
+
+def test_fast_defaults_are_what_the_tests_assume() -> None:
+    assert LinkConfig(**FAST).retries == 3
