@@ -81,9 +81,11 @@ def train(
             f"found {schedule.episodes}, but the run already has {start} episodes; allowed: "
             f"a number >= {start}",
         )
+    from mddpg.runs.loop import ROBOT_COLUMNS
+
     metrics = MetricsWriter(
         out_dir / METRICS,
-        METRIC_COLUMNS,
+        METRIC_COLUMNS if robot_env is None else ROBOT_COLUMNS,
         out_dir / "tb" if t["tensorboard"] else None,
         keep_episodes=start if resume_state is not None else None,
     )
@@ -218,6 +220,20 @@ def main(cfg: Any) -> dict[str, Any] | None:
         ) from None
     except FloatingPointError as exc:
         raise SystemExit(f"error: {exc}") from None
+    except RuntimeError as exc:  # the robot: a link that could not recover, a failed search
+        from mddpg.robot.env import SearchFailed
+        from mddpg.robot.errors import LinkError
+        from mddpg.runs.async_loop import LearnerFailed
+
+        if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
+            raise
+        state = out_dir / CHECKPOINT
+        done = load_checkpoint(state)["episode"] if state.is_file() else 0
+        raise SystemExit(
+            f"error: {type(exc).__name__}: {exc}\nthe robot was stopped where it failed; "
+            f"{out_dir / METRICS} has every finished episode, and resume={out_dir} continues "
+            f"from the checkpoint at episode {done}"
+        ) from None
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective
 

@@ -36,6 +36,7 @@ RESUMABLE = (
     "train.checkpoint_every",
     "eval",
     "resume",
+    "robot",  # the robot's address and link settings may change between sessions
 )
 
 

@@ -49,6 +49,8 @@ METRIC_COLUMNS = (
     "updates",
     "wall_time",
 )
+ROBOT_COLUMNS = (*METRIC_COLUMNS, "link_latency")
+"""Columns of a run on a robot: plus the episode's mean round trip of a step (s)."""
 
 
 class MetricsSink(Protocol):
@@ -82,11 +84,14 @@ def run_episode(parts: Parts, seed: int) -> dict[str, Any]:
     s = norm(obs)
     explorer.reset_episode()
     rewards: list[float] = []
+    latencies: list[float] = []  # a robot's round trips per step (s)
     peak_f, peak_m, depth = 0.0, 0.0, info["depth"]  # peaks over the states after each step
     goal, k_max = env.task.goal_depth, env.task.k_max
     while True:
         a = explorer.act(s)
         obs, r, terminated, truncated, info = env.step(a)
+        if "link_latency" in info:
+            latencies.append(float(info["link_latency"]))
         if info.get("discard"):  # a robot step without a next state (a link fault): not stored
             break
         s_next = norm(obs)
@@ -121,7 +126,13 @@ def run_episode(parts: Parts, seed: int) -> dict[str, Any]:
         "peak_moment": peak_m,
         "final_depth": depth,
         **explorer.stats(),
+        **({"link_latency": _finite_mean(latencies)} if latencies else {}),
     }
+
+
+def _finite_mean(values: list[float]) -> float:
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan
 
 
 def update_round(parts: Parts, updates: int, warmup: int) -> tuple[int, dict[str, float]]:

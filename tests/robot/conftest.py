@@ -37,12 +37,15 @@ class TestTimeLimit(BaseException):
 
 
 @pytest.fixture(autouse=True)
-def _time_guard() -> Iterator[None]:
+def _time_guard(request: pytest.FixtureRequest) -> Iterator[None]:
+    marker = request.node.get_closest_marker("timeout")  # a longer test says how long
+    limit = float(marker.args[0]) if marker is not None else GUARD
+
     def fire(signum: int, frame: Any) -> None:
-        raise TestTimeLimit(f"the test ran longer than {GUARD:g} s (tests/robot/conftest.py)")
+        raise TestTimeLimit(f"the test ran longer than {limit:g} s (tests/robot/conftest.py)")
 
     previous = signal.signal(signal.SIGALRM, fire)
-    signal.setitimer(signal.ITIMER_REAL, GUARD)
+    signal.setitimer(signal.ITIMER_REAL, limit)
     try:
         yield
     finally:
