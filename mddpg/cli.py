@@ -144,6 +144,12 @@ def hydra_app(
         from mddpg.config import CONF_DIR, register_resolvers
 
         register_resolvers()
+        import warnings
+
+        # conf/hydra/launcher/*.yaml size the launcher plugins' configs of the same names on
+        # purpose (Hydra checks them against the plugins' schemas), which Hydra 1.3 calls
+        # deprecated in a warning; set at import, so also in a launcher's workers
+        warnings.filterwarnings("ignore", r"\s*'hydra/launcher/[\w-]+' is validated against")
 
         @functools.wraps(task)
         def checked_task(cfg: Any) -> Any:
