@@ -18,7 +18,7 @@ time_scale: 1.0            # multiplies latency (0.01: the same schedule 100x fa
 seed: 0                    # the simulator's noise and the HOME approach error
 watchdog: 10.0             # s without a byte from the PC: stop, drop the connection
 limits:                    # per MOVE, each axis (larger: ERR LIMIT)
-  translation: 1.0         # mm
+  translation: 2.0         # mm (above paper_robot's step limit of 1.5 mm)
   rotation: 0.5            # deg
 home:                      # HOME: pegs coaxial, tips `height` mm above the top faces
   height: null             # null: the task's start.search.height (else 0.5)

@@ -24,7 +24,8 @@ robot:
   safety:                    # mddpg/robot/safety.py; every motion and every reading
     max_force: null          # N; null: the task's episode.max_force (80 N on dual_peg_robot)
     max_moment: null         # Nm; null: the task's episode.max_moment (5 Nm)
-    step_limit: {x: 1.0, y: 1.0, z: 1.0, rx: 0.2, ry: 0.2, rz: 0.5}    # mm, deg per step
+    step_limit: {x: 1.5, y: 1.5, z: 1.5, rx: 0.2, ry: 0.2, rz: 0.5}    # mm, deg per step; at
+                             # least the controller's step_limit (paper_robot: 1.5 mm, 0.2 deg)
     workspace: {x: 3.0, y: 3.0, z_below: 45.0, z_above: 5.0, rx: 2.0, ry: 2.0, rz: 3.0}
     stiffness: {x: 50.0, y: 50.0, z: 30.0, rx: 20.0, ry: 20.0, rz: 20.0}  # N/mm, Nm/deg: the
                              # first estimate (the mount of dual_peg_robot); it adapts upwards

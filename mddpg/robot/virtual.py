@@ -139,7 +139,7 @@ class FaultsConfig(Schema):
 class LimitsConfig(Schema):
     """Per-MOVE limits, each axis: ``translation`` (mm), ``rotation`` (deg)."""
 
-    translation: Num = Field(1.0, gt=0, le=P.MM.limit)
+    translation: Num = Field(2.0, gt=0, le=P.MM.limit)
     rotation: Num = Field(0.5, gt=0, le=P.DEG.limit)
 
 

@@ -115,3 +115,11 @@ def test_training_and_evaluation_over_the_link(make_robot, tmp_path):
         rows = list(csv.DictReader(fh))
     assert [int(r["episode"]) for r in rows] == [0, 1, 2]
     assert (tmp_path / "eval_robustness_summary.csv").is_file()
+
+
+def test_a_safety_clamp_tighter_than_the_controller_is_refused(make_robot):
+    from mddpg.schema import ConfigError
+
+    robot = make_robot(TASK)
+    with pytest.raises(ConfigError, match=r"robot.safety.step_limit.z: found 1 mm, less than"):
+        make_env(robot.port, "robot.safety.step_limit.z=1.0")
