@@ -1,6 +1,8 @@
 """Steps per second of the simulator: one environment, batches of 64 and 4096, and the slow
 sampled reference (contact circles sampled at 20000 points, as the authors' code does), all in
-this run.
+this run; then the compliant mount side by side with the rigid model, with each implementation
+of its solve (``numpy`` the reference, ``compiled`` the numba default, ``parallel`` on numba's
+threads) and the cost of the first compiled step (numba compiles, or loads its cache).
 
     python bench/env.py                                      # the speed figures
     python bench/env.py --p-controller                       # P controller, the default tasks
@@ -28,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mddpg.control import PForceController  # noqa: E402
 from mddpg.envs import BatchedPegInHole, load_task  # noqa: E402
+from mddpg.envs.compliance import SOLVERS  # noqa: E402
 from mddpg.envs.gym_env import PegInHoleEnv  # noqa: E402
 
 COMPLIANT = {
@@ -43,12 +46,24 @@ def _task(compliant: bool):
     return load_task("dual_peg", **(COMPLIANT if compliant else {}))
 
 
-def bench_single(seconds: float = 2.0, compliant: bool = False) -> float:
-    env = PegInHoleEnv(_task(compliant), PForceController())
+def first_compiled_step() -> float:
+    """Seconds of the first step of a compliant environment with the compiled solve: numba is
+    imported and compiles the solve (or loads it from its cache) there; about 0 if this process
+    already did."""
+    env = PegInHoleEnv(_task(True), PForceController(), mount_solver="compiled")
     env.reset(seed=0)
+    t0 = time.perf_counter()
+    env.step(np.zeros(6))
+    return time.perf_counter() - t0
+
+
+def _episodes(env: PegInHoleEnv, seconds: float) -> float:
+    """Seconds per step of whole P-controller episodes, ``seconds`` of them (resets not
+    timed: starts are drawn once per episode)."""
     z = np.zeros(6)
     n, spent = 0, 0.0
     while spent < seconds:
+        env.reset()
         t0 = time.perf_counter()
         k = 0
         while True:
@@ -58,12 +73,22 @@ def bench_single(seconds: float = 2.0, compliant: bool = False) -> float:
                 break
         spent += time.perf_counter() - t0
         n += k
-        env.reset()  # not timed: starts are drawn once per episode
     return spent / n
 
 
-def bench_batch(n_envs: int, steps: int = 200, compliant: bool = False) -> float:
-    sim = BatchedPegInHole(_task(compliant), PForceController(), n_envs, seed=0)
+def bench_single(seconds: float = 2.0, compliant: bool = False, solver: str | None = None) -> float:
+    env = PegInHoleEnv(_task(compliant), PForceController(), mount_solver=solver)
+    env.reset(seed=0)
+    env.step(np.zeros(6))  # not timed: a compiled solve compiles (or loads its cache) here
+    return _episodes(env, seconds)
+
+
+def bench_batch(
+    n_envs: int, steps: int = 200, compliant: bool = False, solver: str | None = None
+) -> float:
+    sim = BatchedPegInHole(
+        _task(compliant), PForceController(), n_envs, seed=0, mount_solver=solver
+    )
     sim.reset()
     z = np.zeros((n_envs, 6))
     sim.step(z)
@@ -75,6 +100,60 @@ def bench_batch(n_envs: int, steps: int = 200, compliant: bool = False) -> float
         sim.step(z)
         spent += time.perf_counter() - t0
     return spent / steps
+
+
+VARIANTS = {"rigid": None, **{kind: kind for kind in SOLVERS}}
+"""The side-by-side rows: the rigid dual_peg, then COMPLIANT with each implementation of the
+mount's solve (mddpg.envs.compliance.SOLVERS)."""
+
+
+def side_by_side_single(rounds: int = 6, seconds: float = 0.4) -> dict[str, float]:
+    """Seconds per step of one environment, rigid and compliant (numpy, compiled), measured in
+    alternating rounds (the machine's load is the same for all); the median round."""
+    envs = {
+        name: PegInHoleEnv(_task(kind is not None), PForceController(), mount_solver=kind)
+        for name, kind in VARIANTS.items()
+        if name != "parallel"  # one environment: the serial loop
+    }
+    for env in envs.values():
+        env.reset(seed=0)
+        env.step(np.zeros(6))  # not timed: compiles (or loads the cache)
+    times = {name: [] for name in envs}
+    for _ in range(rounds):
+        for name, env in envs.items():
+            times[name].append(_episodes(env, seconds))
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
+def side_by_side_batch(
+    n_envs: int = 4096, rounds: int = 10, steps: int = 20
+) -> dict[str, tuple[float, float]]:
+    """Seconds per step of a batch, rigid and compliant (every solve), in alternating rounds of
+    ``steps`` steps from the same starts (reset with the round's seed, not timed): the median
+    round's wall time and this process's CPU time (the CPU time counts every thread, so it
+    shows what ``parallel`` costs rather than what it saves, and it is less sensitive to other
+    processes on a shared machine)."""
+    sims = {
+        name: BatchedPegInHole(
+            _task(kind is not None), PForceController(), n_envs, seed=0, mount_solver=kind
+        )
+        for name, kind in VARIANTS.items()
+    }
+    z = np.zeros((n_envs, 6))
+    for sim in sims.values():
+        sim.reset()
+        sim.step(z)  # not timed: compiles (or loads the cache)
+    wall = {name: [] for name in sims}
+    cpu = {name: [] for name in sims}
+    for r in range(rounds):
+        for name, sim in sims.items():
+            sim.reset(seed=r)
+            t0, c0 = time.perf_counter(), time.process_time()
+            for _ in range(steps):
+                sim.step(z)
+            wall[name].append((time.perf_counter() - t0) / steps)
+            cpu[name].append((time.process_time() - c0) / steps)
+    return {name: (float(np.median(wall[name])), float(np.median(cpu[name]))) for name in sims}
 
 
 def bench_reference(n: int = 20) -> float:
@@ -201,17 +280,29 @@ def main(argv: list[str] | None = None) -> None:
             f"batch of {n:5d}:                               {dt * 1e3:8.3f} ms/step "
             f"({n / dt:,.0f} env-steps/s, {ref * n / dt:,.0f}x the reference)"
         )
-    print("compliant mount (dual_peg with COMPLIANT) side by side with the rigid model:")
-    one_c = bench_single(compliant=True)
+    first = first_compiled_step()
     print(
-        f"one environment:   rigid {one * 1e6:8.2f} us/step, compliant {one_c * 1e6:8.2f} us/step"
-        f" ({one_c / one:.2f}x)"
+        "compliant mount (dual_peg with COMPLIANT) side by side with the rigid model, in "
+        f"alternating rounds (median); first compiled step {first:.2f} s (numba import, compile "
+        "or cache load):"
     )
-    rigid, comp = bench_batch(4096), bench_batch(4096, compliant=True)
+    single = side_by_side_single()
+    rigid = single.pop("rigid")
     print(
-        f"batch of  4096:    rigid {rigid * 1e3:8.3f} ms/step, compliant {comp * 1e3:8.3f} ms/step"
-        f" ({comp / rigid:.2f}x; compliant {4096 / comp:,.0f} env-steps/s)"
+        f"one environment:  rigid {rigid * 1e6:7.2f} us/step; compliant "
+        + ", ".join(f"{k} {t * 1e6:7.2f} us/step ({t / rigid:.2f}x)" for k, t in single.items())
     )
+    batch = side_by_side_batch()
+    rigid, rigid_cpu = batch.pop("rigid")
+    print(
+        f"batch of  4096:   rigid {rigid * 1e3:7.3f} ms/step ({4096 / rigid:,.0f} env-steps/s; "
+        f"cpu {rigid_cpu * 1e3:.3f} ms)"
+    )
+    for k, (t, c) in batch.items():
+        print(
+            f"  compliant {k:9s}    {t * 1e3:7.3f} ms/step ({4096 / t:,.0f} env-steps/s, "
+            f"{t / rigid:.2f}x rigid; cpu {c * 1e3:.3f} ms, {c / rigid_cpu:.2f}x)"
+        )
 
 
 if __name__ == "__main__":

@@ -26,12 +26,23 @@ evaluation. An environment that does not converge keeps its best iterate and is 
 (``converged`` False, ``residual`` > 1); the sensor then reads that iterate's ``K d``.
 
 ``residual`` is ``max_i |G_i| / tol_i`` over the six components (<= 1: converged).
+
+Two implementations of the solve (:func:`make_mount_solver`, the env variable
+:data:`SOLVER_ENV`): ``compiled`` (the default where numba is installed), a numba loop over the
+environments whose body is one environment's whole solve (:mod:`mddpg.envs._mount_jit`), and
+``numpy``, the reference here (:func:`solve_batch`, :func:`solve_one`). They take the same
+decisions; their numbers differ by rounding only (the stiffness summed in another order; the
+reference's one-environment path solves the 6x6 systems with LAPACK, the compiled one as
+:func:`_solve6`; tests/envs/test_compliance_compiled.py). ``parallel`` runs the compiled loop on
+numba's threads. Rigid tasks never reach this module's solve (nor import numba).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import math
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -40,13 +51,19 @@ from mddpg.envs.config import TaskConfig
 from mddpg.envs.contact import NUMPY, contact_batch, contact_one, rotation
 
 __all__ = [
+    "SOLVER_ENV",
+    "SOLVERS",
     "Mount",
+    "MountSolver",
+    "make_mount_solver",
+    "mount_solver_kind",
     "Solved",
     "contact_stiffness_one",
     "settle_start_batch",
     "settle_start_one",
     "solve_batch",
     "solve_one",
+    "warm_up",
 ]
 
 _DEG = math.pi / 180.0
@@ -391,3 +408,114 @@ def settle_start_one(mount: Mount, pegs, pegs_pose: list[float]):
     S = contact_stiffness_one(parts)
     xc = [p - di for p, di in zip(pegs_pose, d, strict=True)]
     return xc, d, w, dep, nin, (S if S.any() else None)
+
+
+# ---------------------------------------------------------------------- implementations
+SOLVER_ENV = "MDDPG_MOUNT_SOLVER"
+"""Environment variable choosing the solve: ``compiled``, ``parallel`` or ``numpy`` (unset: the
+default of :func:`mount_solver_kind`); read when an environment is built."""
+
+SOLVERS = ("compiled", "parallel", "numpy")
+
+
+def mount_solver_kind(kind: str | None = None) -> str:
+    """The solve to use: ``kind`` if given, else :data:`SOLVER_ENV`, else ``compiled`` where
+    numba is installed and ``numpy`` where not. Raises ``RuntimeError`` for an unknown name, or
+    a compiled kind without numba."""
+    source = "kind" if kind is not None else SOLVER_ENV
+    choice = (kind if kind is not None else os.environ.get(SOLVER_ENV, "")).strip().lower()
+    if choice not in ("", *SOLVERS):
+        raise RuntimeError(f"{source}={choice!r}; allowed: {', '.join(SOLVERS)} (or unset)")
+    has_numba = importlib.util.find_spec("numba") is not None
+    if not choice:
+        return "compiled" if has_numba else "numpy"
+    if choice != "numpy" and not has_numba:
+        raise RuntimeError(f"{source}={choice}: numba is not installed; allowed here: numpy")
+    return choice
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+@dataclass
+class MountSolver:
+    """The equilibrium solve of one task's mount, in the implementation ``kind`` (see
+    :data:`SOLVERS`); the compiled one loads numba and compiles (or loads numba's cache) at the
+    first call. ``gb`` the batched peg geometry, ``pegs`` one float geometry per peg."""
+
+    mount: Mount
+    gb: Any
+    pegs: tuple
+    kind: str
+    _geo: np.ndarray | None = field(default=None, repr=False)
+
+    def _compiled(self):
+        """The compiled module (imported here, at the first solve) and the packed geometry."""
+        from mddpg.envs import _mount_jit
+
+        if self._geo is None:
+            if _mount_jit.FREE_STEPS != FREE_STEPS:  # the compiled copy of the constant
+                raise AssertionError("mddpg.envs._mount_jit.FREE_STEPS != FREE_STEPS")
+            fields = _mount_jit.GEO_FIELDS
+            self._geo = np.array([[float(getattr(p, f)) for f in fields] for p in self.pegs])
+        return _mount_jit
+
+    def batch(self, xc, d, S, executed, was_in) -> Solved:
+        """:func:`solve_batch` (``S`` (6, 6, N); the compiled kinds return theirs as a view of
+        an (N, 6, 6) array, which they read back without a copy)."""
+        if self.kind == "numpy":
+            return solve_batch(self.mount, self.gb, xc, d, S, executed, was_in, self.pegs)
+        jit = self._compiled()
+        fn = jit.solve_batch_parallel if self.kind == "parallel" else jit.solve_batch
+        m = self.mount
+        args = (_f64(a) for a in (xc, d, np.transpose(S, (2, 0, 1)), executed, was_in))
+        out = fn(m.k, m.tol, m.max_iter, self._geo, *args)
+        dd, w, dep, nin, Sn, conv, res, iters = out
+        return Solved(dd, w, dep, nin, Sn.transpose(1, 2, 0), conv, res, iters)
+
+    def one(self, xc, d, S, executed, was_in) -> Solved:
+        """:func:`solve_one` (lists and floats; ``S`` (6, 6) or None); both compiled kinds run
+        the serial loop on a batch of one."""
+        if self.kind == "numpy":
+            return solve_one(self.mount, self.pegs, xc, d, S, executed, was_in)
+        jit = self._compiled()
+        m = self.mount
+        S0 = _ZERO166 if S is None else _f64(S)[None]
+        one = [_f64(a)[None] for a in (xc, d, executed, was_in)]
+        out = jit.solve_batch(m.k, m.tol, m.max_iter, self._geo, one[0], one[1], S0, *one[2:])
+        dd, w, dep, nin, Sn, conv, res, it = out
+        Sn = Sn[0] if Sn.any() else None
+        lists = (dd[0].tolist(), w[0].tolist(), dep[0].tolist(), nin[0].tolist())
+        return Solved(*lists, Sn, bool(conv[0]), float(res[0]), int(it[0]))
+
+
+_ZERO166 = np.zeros((1, 6, 6))
+
+
+def make_mount_solver(mount: Mount, gb, pegs, kind: str | None = None) -> MountSolver:
+    """The solve of a task's mount (``kind`` see :func:`mount_solver_kind`). Nothing is
+    compiled here: a compiled kind compiles at its first solve, so rigid tasks and builds that
+    never step pay nothing. numba caches the compiled code (``NUMBA_CACHE_DIR`` if set, else
+    the ``__pycache__`` beside :mod:`mddpg.envs._mount_jit` if writable, else the user's cache
+    directory): a later process loads it instead of compiling."""
+    return MountSolver(mount, gb, tuple(pegs), mount_solver_kind(kind))
+
+
+def warm_up(parallel: bool = False) -> float:
+    """Compile the compiled solve now (or load it from numba's cache) instead of at the first
+    compliant step; one compilation serves every task (any number of pegs). ``parallel`` also
+    the threaded loop. Returns the seconds it took: about 8 s of CPU the first time on this
+    project's machines, well under 1 s from the cache. For a process that must not stall at its
+    first step (a CI run before its tests, a robot server before it listens)."""
+    import time
+
+    t0 = time.perf_counter()
+    from mddpg.envs import _mount_jit as jit
+
+    k, z6, z66 = np.ones(6), np.zeros((1, 6)), np.zeros((1, 6, 6))
+    args = (k, k, 1, np.zeros((1, len(jit.GEO_FIELDS))), z6, z6, z66, z6, np.zeros((1, 1)))
+    jit.solve_batch(*args)
+    if parallel:
+        jit.solve_batch_parallel(*args)
+    return time.perf_counter() - t0

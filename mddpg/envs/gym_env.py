@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from mddpg.envs.compliance import Mount, settle_start_one, solve_one
+from mddpg.envs.compliance import Mount, make_mount_solver, settle_start_one
 from mddpg.envs.config import EnvArgumentError, TaskConfig
 from mddpg.envs.sim import (
     REASON_ARRAY,
@@ -98,7 +98,14 @@ class PegInHoleEnv(_Common, gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, task: TaskConfig, action_map: ActionMap, reward_fn: RewardFn | None = None):
+    def __init__(
+        self,
+        task: TaskConfig,
+        action_map: ActionMap,
+        reward_fn: RewardFn | None = None,
+        mount_solver: str | None = None,
+    ):
+        """``mount_solver``: as :class:`mddpg.envs.sim.BatchedPegInHole`'s."""
         self.task = task
         self.geom = Geometry.from_task(task)
         self.action_map = action_map
@@ -118,6 +125,10 @@ class PegInHoleEnv(_Common, gym.Env):
         self._k = None if self.mount is None else self.mount.k.tolist()
         self.defl = [0.0] * 6  # mount deflection: pegs at pose + defl (compliant tasks)
         self._stiff = None  # contact stiffness (6, 6) at the pegs' pose, None without contact
+        self.solver = None
+        if self.mount is not None:  # the equilibrium solve (MDDPG_MOUNT_SOLVER)
+            g = self.geom
+            self.solver = make_mount_solver(self.mount, g.batch, g.pegs, mount_solver)
         self.fm = [0.0] * 6
         self.steps = 0
         self.f_max = self.m_max = 0.0
@@ -176,9 +187,7 @@ class PegInHoleEnv(_Common, gym.Env):
         if self.mount is None:
             raw, depths, self.in_hole = forces_one_state(self.geom, pose, ex, self.in_hole)
         else:
-            sol = solve_one(
-                self.mount, self.geom.pegs, pose, self.defl, self._stiff, ex, self.in_hole
-            )
+            sol = self.solver.one(pose, self.defl, self._stiff, ex, self.in_hole)
             self.defl, self._stiff, self.in_hole, depths = (
                 sol.d,
                 sol.stiffness,

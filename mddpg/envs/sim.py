@@ -32,7 +32,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from mddpg.envs.compliance import Mount, settle_start_batch, solve_batch
+from mddpg.envs.compliance import Mount, make_mount_solver, settle_start_batch
 from mddpg.envs.config import TaskConfig, TaskConfigError, check_start_option, show
 from mddpg.envs.contact import LINE_BLEND, NUMPY, PegGeometry, contact_batch, contact_one, rotation
 
@@ -343,7 +343,11 @@ class BatchedPegInHole:
         num_envs: int = 1,
         reward_fn: RewardFn | None = None,
         seed: int | None = None,
+        mount_solver: str | None = None,
     ):
+        """``mount_solver``: the compliant mount's solve, ``compiled``, ``parallel`` or
+        ``numpy`` (None: ``MDDPG_MOUNT_SOLVER`` or the default, see
+        :func:`mddpg.envs.compliance.mount_solver_kind`); unused by rigid tasks."""
         self.task = task
         self.geom = Geometry.from_task(task)
         self.action_map = action_map
@@ -358,9 +362,13 @@ class BatchedPegInHole:
         self.peg_depth = np.zeros((self.n, task.n_pegs))  # mm, per peg
         self.in_hole = np.full((self.n, task.n_pegs), -1.0)  # contact continuity: 1 in, 0 out
         self.mount = Mount.from_task(task)  # None: rigid (the pegs at the commanded pose)
+        self.solver = None  # the mount's equilibrium solve (compliant tasks)
         if self.mount is not None:
             self.defl = np.zeros((self.n, 6))  # mount deflection d: pegs at pose + defl
             self._stiff = np.zeros((6, 6, self.n))  # contact stiffness at the pegs' pose
+            # the equilibrium solve (MDDPG_MOUNT_SOLVER; a compiled one compiles at its first use)
+            g = self.geom
+            self.solver = make_mount_solver(self.mount, g.batch, g.pegs, mount_solver)
         t = task
         self._act_std = np.array([t.action_noise_translation] * 3 + [t.action_noise_rotation] * 3)
         self._sens_std = np.array([t.sensor_noise_force] * 3 + [t.sensor_noise_moment] * 3)
@@ -444,16 +452,7 @@ class BatchedPegInHole:
                 self.geom.batch, _rot_np(self.pose), self.pose, executed[:, :3], self.in_hole
             )
         else:
-            sol = solve_batch(
-                self.mount,
-                self.geom.batch,
-                self.pose,
-                self.defl,
-                self._stiff,
-                executed,
-                self.in_hole,
-                self.geom.pegs,
-            )
+            sol = self.solver.batch(self.pose, self.defl, self._stiff, executed, self.in_hole)
             self.defl, self._stiff, self.in_hole, depths = (
                 sol.d,
                 sol.stiffness,

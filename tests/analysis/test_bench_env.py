@@ -64,3 +64,22 @@ def test_unknown_names_stop_before_any_episode(tmp_path: Path) -> None:
     assert result.returncode == 2 and "--start: found 'exact'; allowed: random, robustness" in (
         result.stderr
     )
+
+
+@pytest.mark.slow  # where numba's cache is cold it compiles both loops (20-30 s here)
+@pytest.mark.skipif(not BENCH.is_file(), reason="bench/ is not shipped in the wheel")
+def test_the_side_by_side_rows_cover_every_solve() -> None:
+    """The speed rows: rigid and the compliant mount with each implementation of its solve,
+    measured in alternating rounds (tiny sizes here: the figures are not checked)."""
+    import importlib.util
+
+    from mddpg.envs.compliance import SOLVERS
+
+    spec = importlib.util.spec_from_file_location("bench_env", BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    batch = mod.side_by_side_batch(n_envs=8, rounds=2, steps=2)
+    assert list(batch) == ["rigid", *SOLVERS] and all(min(t) > 0 for t in batch.values())
+    single = mod.side_by_side_single(rounds=1, seconds=0.01)
+    assert list(single) == ["rigid", "compiled", "numpy"] and all(t > 0 for t in single.values())
+    assert mod.first_compiled_step() > 0

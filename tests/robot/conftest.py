@@ -36,6 +36,15 @@ class TestTimeLimit(BaseException):
     Exception`` or ``except TimeoutError`` in the code under test can swallow it)."""
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _compiled_mount_solver() -> None:
+    """Compile (or load from numba's cache) the compliant mount's solver once, before any
+    test's time guard starts: the first compile takes ~10-25 s on a loaded machine."""
+    from mddpg.envs.compliance import warm_up
+
+    warm_up()
+
+
 @pytest.fixture(autouse=True)
 def _time_guard(request: pytest.FixtureRequest) -> Iterator[None]:
     marker = request.node.get_closest_marker("timeout")  # a longer test says how long
