@@ -151,7 +151,8 @@ def faults(args, out: Path) -> None:
 
         state = torch.load(run / "checkpoint.pt", weights_only=False)
         kept = int(state["episode"])
-        stored = sum(int(r["steps"]) - (r["reason"] == "link_fault") for r in rows[:kept])
+        unstored = ("link_fault", "sensor_fault")  # steps without a next state
+        stored = sum(int(r["steps"]) - (r["reason"] in unstored) for r in rows[:kept])
         peak = max(float(r["peak_force"]) for r in rows) if rows else math.nan
         same = state["replay"]["size"] == stored
         print(f"{name:13} {outcome:45} {len(rows):>8} {peak:>9.1f} {str(same):>14}")

@@ -13,10 +13,11 @@ the evaluation and the plots run unchanged. One step::
 Depth: the task's geometry at the reported pose (min over pegs), with the robot's base frame
 equal to the task's frame (calibrated: the virtual robot's is). A safety stop or a link fault
 (``LinkError``) ends the episode: the robot is stopped and the pegs pulled back along +Z by
-``safety.retreat`` mm, ``info["reason"]`` says why, and the transitions before it are kept (a
-link fault's own step carries ``info["discard"] = True``: it has no next state and is not
-stored). A safety stop is a failure like a limit in simulation (the reward's failure penalty);
-a link fault is not the policy's: it truncates.
+``safety.retreat`` mm, ``info["reason"]`` says why, and the transitions before it are kept. A
+step without a usable next state (a link fault, a NaN reading: reason ``link_fault`` or
+``sensor_fault``) carries ``info["discard"] = True`` and is not stored; it truncates the
+episode (not the policy's doing). A safety stop is a failure like a limit in simulation (the
+reward's failure penalty).
 
 Reset = the search phase of Section VI-A on the robot: HOME (the approach pose above the holes),
 then steps of ``start.search.step`` mm down plus a constant noise drawn per search from the
@@ -115,7 +116,11 @@ class RobotEnv(gym.Env):
             step = rng.uniform(-1.0, 1.0, 6) * np.asarray(s.noise)
             step[2] -= s.step
             for _k in range(s.max_steps):
-                state = self._move(step)
+                try:
+                    state = self._move(step)
+                except SensorFault as exc:  # a reading that cannot be used: search again
+                    log.warning("search: %s; searching again", exc)
+                    break
                 self.search_steps += 1
                 f, m = self._peaks(state.fm)
                 if not state.finite:
@@ -153,9 +158,18 @@ class RobotEnv(gym.Env):
         start = (options or {}).get("start", self.start)
         self.search_steps = 0
         self.latencies = []
-        state = self._search(self.np_random)
-        if start == "robustness":
-            state = self._perturb()
+        tries = self.task.start_max_tries
+        for _ in range(tries):
+            state = self._search(self.np_random)
+            if start != "robustness":
+                break
+            try:
+                state = self._perturb()
+                break
+            except SensorFault as exc:
+                log.warning("robustness start: %s; searching again", exc)
+        else:
+            raise SearchFailed(f"no robustness start in {tries} searches (sensor faults)")
         self.safety.start(state.pose, state.fm)
         self.steps = 0
         self.f_max, self.m_max = self._peaks(state.fm)
@@ -183,11 +197,13 @@ class RobotEnv(gym.Env):
                 reason = self.safety.check(state.pose, state.fm)
             except SensorFault as exc:  # the motion ran; the reading is not usable
                 log.warning("sensor fault at step %d: %s", self.steps + 1, exc)
-                state = self.state = exc.state
-                reason = "sensor_fault"
+                self.state = exc.state
+                reason, discard, state = "sensor_fault", True, before
             except LinkError as exc:
                 log.warning("link fault at step %d: %s", self.steps + 1, exc)
                 reason, discard, state = "link_fault", True, before
+            if not discard and not state.finite:  # a reading the link passed on: not usable
+                reason, discard, state = "sensor_fault", True, before
         else:
             state = before
         self.steps += 1
@@ -195,7 +211,7 @@ class RobotEnv(gym.Env):
         self.f_max, self.m_max = self._peaks(fm) if np.isfinite(fm).all() else (prev_f, prev_m)
         depth, depths = self.depth(state.pose)
         over_f, over_m = self.f_max > t.max_force, self.m_max > t.max_moment
-        stopped = bool(reason) and reason != "link_fault"
+        stopped = bool(reason) and not discard
         failed = over_f or over_m or stopped
         success = depth >= t.goal_depth and not failed and not discard
         terminated = success or failed

@@ -84,12 +84,27 @@ def test_a_force_spike_stops_retreats_and_keeps_the_episode(make_robot):
     env.close()
 
 
-def test_a_nan_reading_is_a_sensor_fault_stop(make_robot):
+def test_a_nan_reading_ends_the_episode_unstored(make_robot):
     robot = make_robot(TASK, faults={"nan_force": {"at": [25], "verbs": ["MOVE"]}})
     env, _ = make_env(robot.port)
-    last = run_p_controller(env, seed=2)[-1]
-    assert last["failed"] and last["reason"] == "sensor_fault"
+    infos = run_p_controller(env, seed=2)
+    last = infos[-1]
+    assert last["reason"] == "sensor_fault" and last["discard"] and not last["failed"]
+    assert robot.stats.requests["STOP"] >= 1  # stopped and retreated
     env.close()
+
+
+def test_no_nan_reaches_the_replay_in_training(make_robot, tmp_path):
+    from mddpg.train import train
+
+    robot = make_robot(TASK, faults={"nan_force": {"p": 0.05, "verbs": ["MOVE"]}})
+    cfg = robot_cfg(robot.port, "train.episodes=3", "train.updates=5", "train.warmup=8",
+                    "agent.batch_size=8", "eval.episodes=1")  # fmt: skip
+    train(cfg, tmp_path)  # finite losses (a NaN in the replay would stop it)
+    import torch
+
+    replay = torch.load(tmp_path / "checkpoint.pt", weights_only=False)["replay"]
+    assert np.isfinite(replay["obs"]).all() and np.isfinite(replay["next_obs"]).all()
 
 
 def test_a_dead_link_mid_episode_ends_it_as_a_link_fault(make_robot):
