@@ -1,0 +1,78 @@
+"""Run discovery: sweeps and parallel-seed folders recursively, skipped runs with reasons."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mddpg.report.discovery import discover
+from mddpg.schema import ConfigError
+
+from .runs import config, make_run
+
+
+def test_sweep_and_parallel_seed_folders_are_found_recursively(tmp_path: Path) -> None:
+    sweep = tmp_path / "multirun" / "train" / "t0"
+    make_run(sweep / "0", config(seed=0))
+    make_run(sweep / "1", config(seed=1))
+    make_run(sweep / "10", config(seed=10))
+    parallel = tmp_path / "outputs" / "train" / "p"
+    (parallel / ".hydra").mkdir(parents=True)  # the parent's own config, no metrics: not a run
+    (parallel / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    for k in (3, 4):
+        make_run(parallel / f"seed_{k}", config(seed=k))
+    runs, skipped = discover([tmp_path / "multirun", parallel, sweep / "1"])
+    names = [f"{r.path.parent.name}/{r.path.name}" for r in runs]
+    assert names == ["t0/0", "t0/1", "t0/10", "p/seed_3", "p/seed_4"]  # 2 before 10; 1 once
+    assert [r.seed for r in runs] == [0, 1, 10, 3, 4]
+    assert skipped == []
+    run = runs[0]
+    assert run.episodes == 5 and run.wall_time == pytest.approx(0.5)
+    assert run.eval_start == "random" and run.eval_seed == 12345
+    np.testing.assert_array_equal(run.evaluations["random"].policies["mddpg"]["steps"], [17] * 3)
+
+
+def test_further_starts_are_read_from_eval_start_files(tmp_path: Path) -> None:
+    evals = {
+        "search": {"mddpg": {"steps": [30, 32]}, "p_controller": {"steps": [38, 38]}},
+        "robustness": {
+            "mddpg": {"steps": [65, 65], "success": [0, 0]},
+            "p_controller": {"steps": [65, 65], "success": [0, 0]},
+        },
+    }
+    make_run(tmp_path / "r", config(**{"eval.start": "search"}), evals=evals)
+    assert (tmp_path / "r" / "eval_episodes.csv").is_file()
+    assert (tmp_path / "r" / "eval_robustness_episodes.csv").is_file()
+    (run,), _ = discover([tmp_path / "r"])
+    assert sorted(run.evaluations) == ["robustness", "search"]
+    np.testing.assert_array_equal(run.evaluations["search"].policies["mddpg"]["steps"], [30, 32])
+    assert run.evaluations["robustness"].tests("p_controller") == 2
+    assert run.evaluations["robustness"].tests("nobody") == 0
+
+
+def test_interrupted_and_configless_runs_are_skipped_with_their_reason(tmp_path: Path) -> None:
+    make_run(tmp_path / "ok")
+    make_run(tmp_path / "cut", steps=[20, 19, 18], evals={})
+    bare = make_run(tmp_path / "bare")
+    (bare / ".hydra" / "config.yaml").unlink()
+    broken = make_run(tmp_path / "broken")
+    (broken / ".hydra" / "config.yaml").write_text("seed: [1,\n")
+    runs, skipped = discover([tmp_path])
+    assert [r.path.name for r in runs] == ["ok"]
+    reasons = {s.path.name: s.reason for s in skipped}
+    assert reasons["cut"].startswith("no evaluation files (eval_episodes.csv): interrupted")
+    assert "3 training episodes" in reasons["cut"]
+    assert {s.path.name: s.episodes for s in skipped}["cut"] == 3
+    assert reasons["bare"] == "no .hydra/config.yaml: its variant cannot be told"
+    assert "YAML syntax error" in reasons["broken"] and "config.yaml, line" in reasons["broken"]
+
+
+def test_a_path_without_runs_is_one_config_error_naming_it(tmp_path: Path) -> None:
+    make_run(tmp_path / "ok")
+    with pytest.raises(ConfigError) as err:
+        discover([tmp_path / "ok", tmp_path / "nothing"], source="conf/report.yaml", key="runs")
+    text = str(err.value)
+    assert text.startswith("conf/report.yaml: runs[1]: found '")
+    assert "nothing', no folder; allowed: a training run folder" in text
