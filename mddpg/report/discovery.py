@@ -189,7 +189,8 @@ def load_evaluation(file: Path, start: str) -> Evaluation | str:
         return f"{file.name}: no test episodes (only its header)"
     policies: dict[str, dict[str, list[float]]] = {}
     for row in rows:
-        cols = policies.setdefault(row["policy"], {c: [] for c in EVAL_NUMERIC if c in columns})
+        name = trained_policy(row["policy"])
+        cols = policies.setdefault(name, {c: [] for c in EVAL_NUMERIC if c in columns})
         for c in cols:
             cols[c].append(_num(row[c]))
     return Evaluation(
@@ -197,6 +198,17 @@ def load_evaluation(file: Path, start: str) -> Evaluation | str:
         file,
         {p: {c: np.array(v, dtype=float) for c, v in cols.items()} for p, cols in policies.items()},
     )
+
+
+TRAINED = "mddpg"
+"""The key of the trained policy in an :class:`Evaluation`, whatever the learner's name in the
+files (``mddpg``; ``td3``/``sac`` of ``mddpg-train-sb3``): every row that is not the P
+controller is the run's trained policy."""
+
+
+def trained_policy(name: str) -> str:
+    """``p_controller`` as it is; any other policy name -> :data:`TRAINED`."""
+    return name if name == "p_controller" else TRAINED
 
 
 def _num(text: str | None) -> float:

@@ -31,7 +31,7 @@ DEFAULT_POOL = (
 )
 """Keys that do not split variants: the seed and where/how a run ran, not what it learnt."""
 
-NAME_SUFFIXES = (".kind", ".name", ".mode")
+NAME_SUFFIXES = (".kind", ".name", ".mode", ".algo")
 """Keys that name a choice: preferred in labels (``reward.kind``, ``task.name``, ...)."""
 
 LABEL_ORDER = ("task", "reward", "exploration", "controller", "agent", "train", "eval")

@@ -76,3 +76,14 @@ def test_a_path_without_runs_is_one_config_error_naming_it(tmp_path: Path) -> No
     text = str(err.value)
     assert text.startswith("conf/report.yaml: runs[1]: found '")
     assert "nothing', no folder; allowed: a training run folder" in text
+
+
+def test_another_learners_policy_is_the_trained_one():
+    from mddpg.report.discovery import TRAINED, trained_policy
+
+    assert [trained_policy(p) for p in ("td3", "sac", "mddpg", "p_controller")] == [
+        TRAINED,
+        TRAINED,
+        TRAINED,
+        "p_controller",
+    ]
