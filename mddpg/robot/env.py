@@ -257,7 +257,10 @@ class RobotEnv(gym.Env):
         try:
             self.link.stop()
             for m in self.safety.retreat_motion(pose):
-                self._move(m)
+                try:
+                    self._move(m)
+                except SensorFault as exc:  # the motion ran: go on with the retreat
+                    self.state = exc.state
         except LinkError as exc:
             log.error("retreat failed: %s; the robot holds its pose (check it)", exc)
 
