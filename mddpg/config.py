@@ -134,9 +134,13 @@ def compose_plain(config_name: str = "train", overrides: Iterable[str] = ()) -> 
 
 
 def _resume_dir(resume: Any, default: str) -> str:
-    """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint), or ``default``."""
+    """``hydra.run.dir``: the resumed run's folder (it must hold a checkpoint, or be a run of
+    seeds in lockstep with one per seed), or ``default``."""
     from mddpg.runs.files import run_folder
+    from mddpg.runs.parallel import is_parallel_run
 
+    if resume and is_parallel_run(Path(str(resume))):
+        return str(resume)
     return str(run_folder(resume, "resume", "")) if resume else default
 
 

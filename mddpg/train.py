@@ -128,6 +128,14 @@ def train(
     return final_evaluation(parts, cfg, out_dir)
 
 
+def checkpointed_episode(out_dir: Path) -> int:
+    """Episodes a resume of ``out_dir`` continues after (the fewest over a parallel run's
+    seeds; 0 without a checkpoint)."""
+    files = [out_dir / CHECKPOINT] if (out_dir / CHECKPOINT).is_file() else []
+    files = files or sorted(out_dir.glob(f"seed_*/{CHECKPOINT}"))
+    return min((int(load_checkpoint(f)["episode"]) for f in files), default=0)
+
+
 def config_sources(config_name: str = "train") -> dict[str, str]:
     """Labels naming the file each part of the config came from (for error messages)."""
     from mddpg.config import app_source, group_source
@@ -185,17 +193,24 @@ def main(cfg: Any) -> dict[str, Any] | None:
     from hydra.core.hydra_config import HydraConfig
 
     from mddpg.config import to_plain
+    from mddpg.runs.parallel import is_parallel_run, load_parallel, train_parallel
 
     plain = to_plain(cfg)
     hc = HydraConfig.get()
     out_dir = Path(hc.runtime.output_dir)
-    resume_state = None
+    resume_state = resume_states = None
     sources = config_sources()
     if plain.get("resume"):
-        run_dir = run_folder(plain["resume"], "resume", "")
-        resume_state = load_checkpoint(run_dir / CHECKPOINT)
         given = [o.lstrip("+~").split("=", 1)[0] for o in hc.overrides.task]
-        plain = resumed_config(resume_state["config"], plain, given)
+        if is_parallel_run(Path(str(plain["resume"]))):  # seeds in lockstep: seed_<k>/ each
+            run_dir = Path(str(plain["resume"]))
+            saved, resume_states = load_parallel(run_dir)
+            resume_state = resume_states[0]
+        else:
+            run_dir = run_folder(plain["resume"], "resume", "")
+            resume_state = load_checkpoint(run_dir / CHECKPOINT)
+            saved = resume_state["config"]
+        plain = resumed_config(saved, plain, given)
         sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
         out_dir = run_dir
     tables = check_config(plain, sources)  # every check before anything is printed or built
@@ -209,11 +224,14 @@ def main(cfg: Any) -> dict[str, Any] | None:
         print(f"resuming {out_dir} at episode {resume_state['episode']}")
     print(summary)
     (out_dir / "config_summary.txt").write_text(summary + "\n")
+    parallel = int(plain["train"].get("parallel_seeds", 1)) > 1
     try:
-        summary = train(plain, out_dir, sources, resume_state)
+        if parallel:
+            summary = train_parallel(plain, out_dir, sources, resume_states)
+        else:
+            summary = train(plain, out_dir, sources, resume_state)
     except KeyboardInterrupt:
-        state = out_dir / CHECKPOINT
-        done = load_checkpoint(state)["episode"] if state.is_file() else 0
+        done = checkpointed_episode(out_dir)
         raise SystemExit(
             f"interrupted; {out_dir / METRICS} has every finished episode, and "
             f"resume={out_dir} continues from the checkpoint at episode {done}"
@@ -227,8 +245,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
 
         if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
             raise
-        state = out_dir / CHECKPOINT
-        done = load_checkpoint(state)["episode"] if state.is_file() else 0
+        done = checkpointed_episode(out_dir)
         raise SystemExit(
             f"error: {type(exc).__name__}: {exc}\nthe robot was stopped where it failed; "
             f"{out_dir / METRICS} has every finished episode, and resume={out_dir} continues "
@@ -237,7 +254,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective
 
-        files = sorted(out_dir.glob("seed_*/" + METRICS)) or [out_dir / METRICS]
+        files = sorted(out_dir.glob("seed_*/" + METRICS)) if parallel else [out_dir / METRICS]
         value = steps_objective(files, tables.task.k_max)
         log.info("objective steps = %.4g (%d seed(s))", value, len(files))
         return value

@@ -164,6 +164,13 @@ class FoldedPolicy:
         self.layers = layers
         self._versions = tuple([t._version for t in self._tensors])
 
+    def current(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The folded layers ``[(W (in, out), b (out,)), ...]`` (float64), refreshed first if
+        the actor changed since the last snapshot."""
+        if self._versions != tuple([t._version for t in self._tensors]):
+            self.refresh()
+        return self.layers
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         if self._versions != tuple([t._version for t in self._tensors]):
             self.refresh()
@@ -174,6 +181,57 @@ class FoldedPolicy:
             h += b
             np.maximum(h, 0.0, out=h)
         h = h @ w_out
+        h += b_out
+        np.tanh(h, out=h)
+        h *= self.bound
+        return h.astype(np.float32)
+
+
+class StackedPolicy:
+    """S :class:`FoldedPolicy` snapshots evaluated at once (parallel seeds): ``(S, obs_dim)``
+    -> ``(S, act_dim)`` float32, row ``k`` bit-identical to ``policies[k](obs[k])`` (one
+    ``np.matmul`` over the stack per layer is the same product per row as the 1-D one).
+
+    :meth:`load` stacks the policies' current layers (call it again after the actors or the
+    perturbations changed: once per episode in the lockstep loop).
+    """
+
+    def __init__(self) -> None:
+        self.layers: list[tuple[np.ndarray, np.ndarray]] = []
+        self.bound = np.ones((0, 1, 1))
+
+    def load(self, policies: list[FoldedPolicy]) -> None:
+        """Stack the policies' current layers."""
+        per_seed = [p.current() for p in policies]
+        self.layers = [
+            (
+                np.stack([layers[i][0] for layers in per_seed]),
+                np.stack([layers[i][1] for layers in per_seed])[:, None, :],
+            )
+            for i in range(len(per_seed[0]))
+        ]
+        self.bound = np.array([p.bound for p in policies], np.float64)[:, None, None]
+
+    def set(self, layers: list[tuple[np.ndarray, np.ndarray]], bound: np.ndarray) -> None:
+        """Use stacked folded layers ``[(W (S, in, out), b (S, 1, out)), ...]`` and bounds
+        (S, 1, 1) computed elsewhere (e.g. the perturbed actors of parameter noise)."""
+        self.layers, self.bound = layers, bound
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """``(S, obs_dim)`` -> ``(S, act_dim)``, or ``(S, n, obs_dim)`` -> ``(S, n, act_dim)``
+        (row ``k`` as ``policies[k]`` evaluates the (n, obs_dim) batch ``obs[k]``)."""
+        x = np.asarray(obs, np.float64)
+        if x.ndim == 3:
+            return self._forward(x)
+        return self._forward(x[:, None, :])[:, 0, :]
+
+    def _forward(self, h: np.ndarray) -> np.ndarray:
+        *hidden, (w_out, b_out) = self.layers
+        for w, b in hidden:
+            h = np.matmul(h, w)
+            h += b
+            np.maximum(h, 0.0, out=h)
+        h = np.matmul(h, w_out)
         h += b_out
         np.tanh(h, out=h)
         h *= self.bound

@@ -107,6 +107,14 @@ class Explorer:
             self.actor.train()
         return a
 
+    def acting_policy(self) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The numpy stand-in :meth:`act` evaluates before the noise (the perturbed actor's
+        snapshot with parameter noise, else ``fast_policy``), or None where it uses the torch
+        module (no snapshot was given)."""
+        if self.perturbed is not None:
+            return self.perturbed.snapshot
+        return self.fast_policy
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Exploratory action for one normalised state: (obs_dim,) -> (act_dim,) in [-b,b]."""
         a = self._policy(obs)
@@ -117,11 +125,15 @@ class Explorer:
 
     def reset_episode(self) -> None:
         """Start of an episode: restart the OU process, draw pi_tilde from the current actor."""
+        self.reset_noise()
+        if self.perturbed is not None and self.param_rule is not None:
+            self.perturbed.perturb(self.param_rule.sigma)
+
+    def reset_noise(self) -> None:
+        """The action-noise half of :meth:`reset_episode`: restart the OU process at mean 0."""
         if self.noise is not None:
             self.noise.reset()
             self.noise.mu[:] = 0.0
-        if self.perturbed is not None and self.param_rule is not None:
-            self.perturbed.perturb(self.param_rule.sigma)
 
     def after_step(self, feedback: StepFeedback) -> None:
         """Action-space feedback (Eqs. 11-14) after an env step; a no-op without it."""

@@ -64,6 +64,9 @@ class PerturbedActor:
         # folded_policy, which must follow in-place changes of the module), else torch
         self._policy = snapshot(self.perturbed) if snapshot is not None else self._torch_act
         self._actor_policy = snapshot(actor) if snapshot is not None else None
+        # the snapshots themselves (None without), for batched acting over seeds
+        self.snapshot = self._policy if snapshot is not None else None
+        self.actor_snapshot = self._actor_policy
 
     @torch.no_grad()
     def perturb(self, sigma: float) -> None:

@@ -59,6 +59,64 @@ class StepReward:
             r += self.failure_penalty
         return r
 
+    def step_part_each(
+        self,
+        total: np.ndarray,
+        success: np.ndarray,
+        steps: np.ndarray,
+        k_max: int,
+        failed: np.ndarray,
+    ) -> np.ndarray:
+        """:meth:`step_part` of N environments at once, ``(N,)`` arrays in and out; entry
+        ``k`` equals ``step_part(total[k], ...)`` bit for bit (the same operations)."""
+        r = np.asarray(total, dtype=float)
+        if self.use_success_bonus:
+            r = r - np.where(success, 1.0 - np.asarray(steps, dtype=float) / k_max, 0.0)
+        if self.failure_penalty:
+            r = r + np.where(failed, self.failure_penalty, 0.0)
+        return r
+
+    def at_each(
+        self,
+        depth: np.ndarray,
+        dz: np.ndarray,
+        f_max: np.ndarray,
+        m_max: np.ndarray,
+        goal_depth: float,
+        mask: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """:meth:`at` of N points, each evaluated alone at plain floats (the path a single
+        environment takes, so entry ``k`` equals the single call bit for bit; a batched
+        :meth:`at` may round differently). ``(N,)`` arrays; 0 where ``mask`` is False."""
+        out = np.zeros(np.shape(depth))
+        idx = range(len(out)) if mask is None else np.flatnonzero(mask).tolist()
+        d, z, f, m = (np.asarray(a, dtype=float).tolist() for a in (depth, dz, f_max, m_max))
+        for k in idx:
+            out[k] = float(self.at(d[k], z[k], f[k], m[k], goal_depth))
+        return out
+
+    def each(self, step: StepData, mask: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`__call__` of N environments, each as a one-environment call computes it
+        (:meth:`at_each`, then the same bonus and penalty arithmetic); 0 where ``mask`` is
+        False. The lockstep loop of parallel seeds uses it so that every seed's rewards equal
+        its single run's."""
+        r = self.at_each(step.depth, step.dz, step.f_max, step.m_max, step.goal_depth, mask)
+        return self.finish_each(r, step, mask)
+
+    def finish_each(
+        self, values: np.ndarray, step: StepData, mask: np.ndarray | None = None
+    ) -> np.ndarray:
+        """:meth:`each` from the per-step terms ``values`` (N,) (:meth:`at_each` of the step,
+        perhaps computed in one pass with other points): plus r1, minus the penalty."""
+        r = np.asarray(values, dtype=float)
+        if self.use_success_bonus:
+            r = r + success_bonus(step.success, step.steps, step.k_max)
+        if self.failure_penalty:
+            r = r - self.failure_penalty * np.asarray(step.failed, dtype=float)
+        if mask is not None:
+            r[~np.asarray(mask, dtype=bool)] = 0.0
+        return r
+
     def __call__(self, step: StepData) -> np.ndarray:
         if np.shape(step.depth) == (1,):  # one environment: evaluate at plain floats (faster)
             value = self.at(

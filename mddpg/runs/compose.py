@@ -225,6 +225,9 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     bounds = parse_bounds(
         cfg["exploration_rules"], source=_label(sources, "exploration_rules", "exploration_rules")
     )
+    from mddpg.runs.parallel import check_parallel
+
+    check_parallel(cfg, _label(sources, "app", "train config"))
     if (cfg.get("env") or {}).get("kind", "sim") != "sim":
         from mddpg.robot.config import check_robot, safety_config
 

@@ -1,0 +1,309 @@
+"""``train.parallel_seeds=S``: seeds ``seed .. seed+S-1`` of one config trained in lockstep in
+one process (:mod:`mddpg.runs.lockstep`), each written as an ordinary run folder.
+
+Layout of a parallel run folder ``<out_dir>``::
+
+    <out_dir>/parallel.yaml         seeds and folders of this run (marks it as parallel)
+    <out_dir>/seeds.csv             one row per seed: last-100 training and final evaluation
+    <out_dir>/seed_<seed>/          one ordinary run per seed, named by the seed's value:
+        metrics.csv  checkpoint.pt  curves.png  eval_*  .hydra/config.yaml  .hydra/overrides.yaml
+
+Each ``seed_<seed>`` folder is what ``mddpg-train seed=<seed>`` writes (its config has that
+seed and ``train.parallel_seeds: 1``): ``mddpg-train resume=<out_dir>/seed_<seed>`` continues
+it alone, ``mddpg-eval run=...`` and the report tools read it as any run, and its numbers equal
+the single run's (``tests/parallel``). The whole parallel run resumes from ``<out_dir>``
+(:func:`load_parallel`, then :func:`train_parallel` with the states); seeds whose checkpoints
+are at different episodes (one folder resumed alone, a kill between two checkpoint writes)
+first catch up, then continue together. ``init_from`` starts every seed from the same run (as
+:func:`mddpg.train.train` does for one). :func:`check_parallel` refuses what cannot run in
+lockstep (a robot, ``train.async_updates``).
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mddpg.runs.compose import build
+from mddpg.runs.files import (
+    CHECKPOINT,
+    METRICS,
+    MetricsWriter,
+    ResumeError,
+    atomic_write_text,
+    checkpoint_state,
+    load_checkpoint,
+    restore,
+    save_checkpoint,
+)
+from mddpg.runs.lockstep import Lockstep, lockstep_train_loop
+from mddpg.runs.loop import METRIC_COLUMNS, Schedule
+from mddpg.schema import ConfigError
+
+log = logging.getLogger("mddpg.train")
+
+__all__ = [
+    "MARKER",
+    "ParallelConfigError",
+    "check_parallel",
+    "is_parallel_run",
+    "load_parallel",
+    "seed_config",
+    "seed_folder",
+    "train_parallel",
+]
+
+MARKER = "parallel.yaml"
+SEEDS_TABLE = "seeds.csv"
+_DROPPED = ("seed", "seeds", "train.parallel_seeds")  # overrides a seed folder does not inherit
+
+
+class ParallelConfigError(ConfigError):
+    """``train.parallel_seeds`` > 1 with a setting that cannot run seeds in lockstep."""
+
+
+def check_parallel(cfg: Mapping[str, Any], source: str = "train config") -> None:
+    """Refuse, as one :class:`ParallelConfigError` line, what lockstep seeds cannot do: a real
+    robot (``env.kind`` other than ``sim``: one robot, one seed at a time) and
+    ``train.async_updates`` (its learner thread is a single agent's). No-op for one seed."""
+    n = int(cfg["train"].get("parallel_seeds", 1))
+    if n <= 1:
+        return
+    kind = (cfg.get("env") or {}).get("kind", "sim")
+    if kind != "sim":
+        raise ParallelConfigError(
+            source,
+            "train.parallel_seeds",
+            f"found {n} with env.kind '{kind}'; allowed: 1 on a robot (it runs one episode at "
+            "a time; sweep the seeds instead), or env.kind sim",
+        )
+    if cfg["train"].get("async_updates"):
+        raise ParallelConfigError(
+            source,
+            "train.parallel_seeds",
+            f"found {n} with train.async_updates true; allowed: 1 with async_updates, or "
+            "async_updates false (lockstep seeds update all agents in one call)",
+        )
+
+
+def seed_config(cfg: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """The composed config of one seed of a parallel run: ``seed`` set, one seed per run."""
+    out = copy.deepcopy(dict(cfg))
+    out["seed"] = int(seed)
+    if "seeds" in out:
+        out["seeds"] = 1
+    out["train"] = dict(out["train"])
+    out["train"]["parallel_seeds"] = 1
+    return out
+
+
+def seed_folder(out_dir: Path, seed: int) -> Path:
+    """``<out_dir>/seed_<seed>`` (named by the seed's value, not its index)."""
+    return Path(out_dir) / f"seed_{int(seed)}"
+
+
+def is_parallel_run(folder: Path) -> bool:
+    """True for a folder written by :func:`train_parallel` (it holds :data:`MARKER`)."""
+    return (Path(folder) / MARKER).is_file()
+
+
+def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The base config (``seed`` the first seed, ``train.parallel_seeds`` S) and the S seeds'
+    checkpoints of a parallel run folder, for ``train_parallel(cfg, folder, ...,
+    resume_states=states)``. A missing checkpoint is a :class:`ResumeError` naming it."""
+    import yaml
+
+    folder = Path(folder)
+    info = yaml.safe_load((folder / MARKER).read_text())
+    seeds = [int(s) for s in info["seeds"]]
+    states = [load_checkpoint(seed_folder(folder, s) / CHECKPOINT) for s in seeds]
+    cfg = copy.deepcopy(dict(states[0]["config"]))
+    cfg["seed"] = seeds[0]
+    if "seeds" in cfg:
+        cfg["seeds"] = len(seeds)
+    cfg["train"] = dict(cfg["train"])
+    cfg["train"]["parallel_seeds"] = len(seeds)
+    for s, st in zip(seeds, states, strict=True):
+        if int(st["config"]["seed"]) != s:
+            raise ResumeError(
+                str(seed_folder(folder, s) / CHECKPOINT),
+                "seed",
+                f"found {st['config']['seed']}; allowed: {s} (the folder's seed)",
+            )
+    return cfg, states
+
+
+def _write_seed_hydra(folder: Path, cfg: Mapping[str, Any], seed: int, parent: Path) -> None:
+    """``.hydra/config.yaml`` (the seed's composed config) and ``.hydra/overrides.yaml`` (the
+    parallel run's overrides without seed counts, plus ``seed=<seed>``) of a seed folder."""
+    import yaml
+    from omegaconf import OmegaConf
+
+    hydra = folder / ".hydra"
+    hydra.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(hydra / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(dict(cfg))))
+    given: list[str] = []
+    parent_file = parent / ".hydra" / "overrides.yaml"
+    if parent_file.is_file():
+        loaded = yaml.safe_load(parent_file.read_text()) or []
+        given = [str(o) for o in loaded if str(o).split("=", 1)[0].lstrip("+~") not in _DROPPED]
+    atomic_write_text(hydra / "overrides.yaml", yaml.safe_dump([*given, f"seed={seed}"]))
+
+
+def train_parallel(
+    cfg: Mapping[str, Any],
+    out_dir: Path,
+    sources: Mapping[str, str] | None = None,
+    resume_states: Sequence[Mapping[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
+    """Train seeds ``cfg["seed"] .. + train.parallel_seeds - 1`` in lockstep into
+    ``out_dir/seed_<seed>/``; return each seed's final evaluation summaries (as
+    :func:`mddpg.train.train` returns one run's), in seed order.
+
+    ``cfg`` is the plain composed config (``conf/train.yaml``); ``resume_states`` the seeds'
+    checkpoints (:func:`load_parallel`) to continue from.
+    """
+    from tqdm import tqdm
+
+    from mddpg.analysis.curves import load_metrics, plot_run
+    from mddpg.runs.evaluation import final_evaluation
+
+    source = (sources or {}).get("app", "train config")
+    check_parallel(cfg, source)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = cfg["train"]
+    n = int(t["parallel_seeds"])
+    seeds = [int(cfg["seed"]) + k for k in range(n)]
+    if resume_states is not None and len(resume_states) != n:
+        raise ResumeError(
+            str(out_dir), "train.parallel_seeds", f"found {n} seeds for {len(resume_states)} "
+            "checkpoints; allowed: the run's own seed count"
+        )  # fmt: skip
+    cfgs = [seed_config(cfg, s) for s in seeds]
+    folders = [seed_folder(out_dir, s) for s in seeds]
+    parts = [build(c, sources) for c in cfgs]
+    starts, walls = [0] * n, [0.0] * n
+    if resume_states is not None:
+        starts = [restore(p, st) for p, st in zip(parts, resume_states, strict=True)]
+        walls = [float(st.get("wall_time", 0.0)) for st in resume_states]
+    elif cfg.get("init_from"):  # transfer: every seed starts from the same trained run
+        from mddpg.runs.transfer import check_transfer, init_from_run
+
+        state = check_transfer(cfgs[0], source)
+        for p in parts:
+            init_from_run(p, state, bool(cfg.get("init_replay")))
+    schedule = Schedule(
+        episodes=int(t["episodes"]),
+        updates_every=int(t["updates_every"]),
+        updates=int(t["updates"]),
+        warmup=int(t["warmup"]),
+        checkpoint_every=int(t["checkpoint_every"]),
+        seed=seeds[0],
+    )
+    if max(starts) > schedule.episodes:
+        k = int(np.argmax(starts))
+        raise ResumeError(
+            "resume",
+            "train.episodes",
+            f"found {schedule.episodes}, but seed {seeds[k]} already has {starts[k]} episodes; "
+            f"allowed: a number >= {starts[k]}",
+        )
+    import yaml
+
+    atomic_write_text(
+        out_dir / MARKER,
+        yaml.safe_dump({"seeds": seeds, "folders": [f.name for f in folders]}, sort_keys=False),
+    )
+    for folder, c, s in zip(folders, cfgs, seeds, strict=True):
+        folder.mkdir(parents=True, exist_ok=True)
+        if resume_states is None or not (folder / ".hydra" / "config.yaml").is_file():
+            _write_seed_hydra(folder, c, s, out_dir)  # a resumed run keeps its own (as Hydra)
+    sinks = [
+        MetricsWriter(
+            f / METRICS,
+            METRIC_COLUMNS,
+            f / "tb" if t["tensorboard"] else None,
+            keep_episodes=starts[k] if resume_states is not None else None,
+        )
+        for k, f in enumerate(folders)
+    ]
+    ls = Lockstep(parts, seeds)
+    bar = tqdm(
+        total=schedule.episodes,
+        initial=min(starts),
+        disable=not t["progress"],
+        unit="ep",
+        dynamic_ncols=True,
+        desc=f"train x{n}",
+    )
+
+    def checkpoint(done: int, wall: Sequence[float], members: np.ndarray) -> None:
+        ls.export()
+        for k in np.flatnonzero(members).tolist():
+            state = checkpoint_state(parts[k], done, cfgs[k], float(wall[k]))
+            save_checkpoint(folders[k] / CHECKPOINT, state)
+
+    def periodic(done: int, elapsed: float, members: np.ndarray) -> None:
+        checkpoint(done, [w + elapsed for w in walls], members)
+
+    began = time.perf_counter()
+    try:
+        final_walls = lockstep_train_loop(ls, schedule, sinks, starts, walls, periodic, bar)
+        checkpoint(schedule.episodes, final_walls, np.ones(n, dtype=bool))
+    finally:
+        bar.close()
+        for sink in sinks:
+            sink.close()
+    log.info(
+        "trained %d seeds to %d episodes in %.1f s",
+        n,
+        schedule.episodes,
+        time.perf_counter() - began,
+    )
+    summaries = []
+    for k, folder in enumerate(folders):
+        plot_run(
+            load_metrics(folder / METRICS),
+            folder / "curves.png",
+            title=f"{out_dir.name}/{folder.name}: {parts[k].env.task.name}",
+        )
+        summaries.append(
+            final_evaluation(parts[k], cfgs[k], folder, f"{out_dir.name}/{folder.name}")
+        )
+    _write_seeds_table(out_dir / SEEDS_TABLE, seeds, folders, summaries)
+    return summaries
+
+
+def _write_seeds_table(
+    path: Path, seeds: Sequence[int], folders: Sequence[Path], summaries: Sequence[Mapping]
+) -> None:
+    """One row per seed: last-100 training success and steps, and the final evaluation."""
+    rows = []
+    for s, folder, summary in zip(seeds, folders, summaries, strict=True):
+        with (folder / METRICS).open(newline="") as fh:
+            last = list(csv.DictReader(fh))[-100:]
+        row: dict[str, Any] = {
+            "seed": s,
+            "folder": folder.name,
+            "train_success": np.mean([int(r["success"]) for r in last]) if last else math.nan,
+            "train_steps": np.mean([int(r["steps"]) for r in last]) if last else math.nan,
+        }
+        for policy, values in summary.items():
+            row.update({f"{policy}_{k}": v for k, v in values.items()})
+        rows.append(row)
+    columns = list(rows[0])
+    lines = [",".join(columns)]
+    for r in rows:
+        lines.append(
+            ",".join(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in columns)
+        )
+    atomic_write_text(path, "\n".join(lines) + "\n")
