@@ -74,8 +74,11 @@ class MetricSpec(Schema):
     source: Literal["train", "eval"]
     column: str = pydantic.Field(min_length=1)
     better: Literal["higher", "lower"]
-    episodes: Literal["last", "first", "all"] = "last"
+    episodes: Literal["last", "first", "all", "to_threshold"] = "last"
     n: Int | None = pydantic.Field(default=None, ge=1)
+    threshold: Num | None = None  # episodes: to_threshold
+    window: Int = pydantic.Field(default=50, ge=1)  # episodes: to_threshold (moving average)
+    reach: Literal["below", "above"] = "below"  # to_threshold: steps below, success above
     start: str | None = None
     aggregate: Literal["iqm", "mean", "median"] = "iqm"
     label: str | None = None
@@ -95,6 +98,13 @@ class MetricSpec(Schema):
                 f"found {describe(getattr(self, key))} with source: eval; allowed: no "
                 f"{key} (an evaluation's score is the mean over all its test episodes)",
             )
+        if (self.episodes == "to_threshold") != (self.threshold is not None):
+            raise Invalid(
+                "threshold",
+                f"found {describe(self.threshold)} with episodes: {self.episodes}; allowed: a "
+                "number with episodes: to_threshold (the score: episodes until the moving "
+                "average reaches it), else null",
+            )
         if self.episodes == "all" and self.n is not None:
             raise Invalid(
                 "n", f"found {describe(self.n)} with episodes: all; allowed: null (all episodes)"
@@ -108,6 +118,9 @@ class MetricSpec(Schema):
         if self.source == "eval":
             where = f" ({self.start} start)" if self.start else ""
             return f"eval {self.column}{where}"
+        if self.episodes == "to_threshold":
+            return (f"train episodes until the {self.window}-episode mean of {self.column} "
+                    f"reaches {self.threshold:g}")  # fmt: skip
         span = {
             "last": f"last {self.n or last_n}",
             "first": f"first {self.n or last_n}",

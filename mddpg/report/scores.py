@@ -23,6 +23,8 @@ def run_score(run: Run, metric: MetricSpec, policy: str | None, last_n: int) -> 
         col = run.metrics.get(metric.column)
         if col is None or len(col) == 0:
             return float("nan")
+        if metric.episodes == "to_threshold":
+            return episodes_to_threshold(col, metric)
         n = metric.n or last_n
         part = {"last": col[-n:], "first": col[:n], "all": col}[metric.episodes]
     else:
@@ -34,6 +36,20 @@ def run_score(run: Run, metric: MetricSpec, policy: str | None, last_n: int) -> 
         part = cols[metric.column]
     part = part[np.isfinite(part)]
     return float(part.mean()) if part.size else float("nan")
+
+
+def episodes_to_threshold(col: np.ndarray, metric: MetricSpec) -> float:
+    """Episodes until the moving average of ``metric.window`` episodes first reaches
+    ``metric.threshold`` (<= with ``reach: below``, >= with ``above``): the episode count at the
+    end of that window; a run that never reaches it scores its episode count (censored)."""
+    col = np.asarray(col, dtype=float)
+    w = metric.window
+    if col.size < w:
+        return float(col.size)
+    avg = np.convolve(col, np.ones(w) / w, mode="valid")  # avg[i]: episodes i .. i + w - 1
+    hit = avg <= metric.threshold if metric.reach == "below" else avg >= metric.threshold
+    idx = np.flatnonzero(hit)
+    return float(idx[0] + w) if idx.size else float(col.size)
 
 
 def scores(variant: Variant, metric: MetricSpec, policy: str | None, last_n: int) -> np.ndarray:

@@ -95,3 +95,33 @@ def test_band_of_curves() -> None:
     np.testing.assert_array_equal(again[1], lo)  # seeded: the same band
     one = band(curves[:1], BOOT)
     np.testing.assert_allclose(one[1], curves[0])
+
+
+def test_episodes_to_threshold_hand_computed():
+    import numpy as np
+
+    from mddpg.report.claims import MetricSpec
+    from mddpg.report.scores import episodes_to_threshold
+
+    steps = np.array([30, 28, 26, 20, 18, 18, 18], float)
+    m = MetricSpec(source="train", column="steps", better="lower", episodes="to_threshold",
+                   threshold=20.0, window=3)  # fmt: skip
+    # 3-episode means: 28, 24.67, 21.33, 18.67 -> first <= 20 ends at episode 6 (index 5 + 1)
+    assert episodes_to_threshold(steps, m) == 6.0
+    never = MetricSpec(source="train", column="steps", better="lower", episodes="to_threshold",
+                       threshold=10.0, window=3)  # fmt: skip
+    assert episodes_to_threshold(steps, never) == 7.0  # censored at the run's length
+    up = MetricSpec(source="train", column="success", better="lower", episodes="to_threshold",
+                    threshold=0.5, window=2, reach="above")  # fmt: skip
+    assert episodes_to_threshold(np.array([0, 0, 1, 1, 1], float), up) == 3.0
+
+
+def test_threshold_needs_to_threshold():
+    import pytest
+
+    from mddpg.report.claims import MetricSpec
+    from mddpg.schema import ConfigError, validate
+
+    with pytest.raises(ConfigError, match="threshold: found the number 3.0 with episodes: last"):
+        validate(MetricSpec, {"source": "train", "column": "steps", "better": "lower",
+                              "threshold": 3}, "claims.yaml")  # fmt: skip
