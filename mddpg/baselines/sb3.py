@@ -234,44 +234,14 @@ def final_evaluation(
     same ``eval.episodes`` start poses, for ``eval.start`` (files ``eval_*``) and each of
     ``eval.extra_starts`` (``eval_<start>_*``), as mddpg-train's final evaluation; returns the
     summaries of ``eval.start``."""
-    from mddpg.runs.evaluation import (
-        evaluate_policies,
-        format_summary,
-        p_controller_env,
-        summarise,
-        write_results,
-        zero_policy,
-    )
+    from mddpg.runs import evaluation
 
-    norm, task = parts.normalize, parts.env.task
+    norm = parts.normalize
 
     def trained(obs: np.ndarray) -> np.ndarray:
         return model.predict(norm(obs), deterministic=True)[0]
 
-    ev = cfg["eval"]
-    n, seed = int(ev["episodes"]), int(ev["seed"])
-    runs = [(ev["start"], "eval", ev.get("pose"))]
-    runs += [(s, f"eval_{s}", None) for s in ev.get("extra_starts") or ()]
-    first: dict[str, dict[str, float]] = {}
-    for start, prefix, pose in runs:
-        results = evaluate_policies(parts.env, {name: trained}, n, seed, start, pose)
-        p_env = p_controller_env(parts.env)
-        results.update(
-            evaluate_policies(p_env, {"p_controller": zero_policy}, n, seed, start, pose)
-        )
-        title = f"{out_dir.name}: {task.name}, start={start}"
-        plot = {
-            "goal_depth": task.goal_depth,
-            "max_force": task.max_force,
-            "max_moment": task.max_moment,
-            "title": title,
-        }
-        write_results(out_dir, results, prefix=prefix, plot=plot)
-        text = format_summary(results, f"evaluation: {n} episodes, start={start}")
-        (out_dir / f"{prefix}_summary.txt").write_text(text + "\n")
-        print(text)
-        first = first or {k: summarise(v) for k, v in results.items()}
-    return first
+    return evaluation.final_evaluation(parts, cfg, out_dir, policy=(name, trained))
 
 
 def train_sb3(

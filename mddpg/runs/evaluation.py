@@ -212,17 +212,21 @@ def compare_with_p_controller(
     prefix: str = "eval",
     run_name: str = "",
     pose: Any = None,
+    policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
 ) -> dict[str, dict[str, float]]:
     """The trained policy (deterministic, on normalised observations) and the P controller
     alone (the zero revision) from the same start poses (``start`` a start mode; ``exact`` with
     ``pose``); writes :func:`write_results` files and ``<prefix>_summary.txt``, prints the
-    table, returns :func:`summarise` per policy."""
+    table, returns :func:`summarise` per policy. ``policy``: ``(name, act(raw obs) -> action)``
+    of another learner (e.g. ``("td3", ...)``); default ``("mddpg", parts.agent on the
+    normalised observation)``."""
     agent, norm, task = parts.agent, parts.normalize, parts.env.task
 
     def trained(obs: np.ndarray) -> np.ndarray:
         return agent.act(norm(obs))
 
-    results = evaluate_policies(parts.env, {"mddpg": trained}, episodes, seed, start, pose)
+    name, act = policy or ("mddpg", trained)
+    results = evaluate_policies(parts.env, {name: act}, episodes, seed, start, pose)
     p_env = p_controller_env(parts.env)
     results.update(
         evaluate_policies(p_env, {"p_controller": zero_policy}, episodes, seed, start, pose)
@@ -241,17 +245,25 @@ def compare_with_p_controller(
     return {name: summarise(traces) for name, traces in results.items()}
 
 
-def final_evaluation(parts: Any, cfg: Mapping[str, Any], out_dir: Path, run_name: str = ""):
+def final_evaluation(
+    parts: Any,
+    cfg: Mapping[str, Any],
+    out_dir: Path,
+    run_name: str = "",
+    policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
+):
     """The end of a training run: :func:`compare_with_p_controller` from ``eval.start``
     (files ``eval_*``) and from each of ``eval.extra_starts`` (files ``eval_<start>_*``), the
     same ``eval.episodes`` and ``eval.seed``. Returns the summaries of ``eval.start``; those of
     the extra starts are in their files."""
     ev = cfg["eval"]
     out = compare_with_p_controller(
-        parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", run_name, ev.get("pose")
-    )
+        parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", run_name, ev.get("pose"),
+        policy,
+    )  # fmt: skip
     for start in ev.get("extra_starts") or ():
         compare_with_p_controller(
-            parts, ev["episodes"], ev["seed"], start, out_dir, f"eval_{start}", run_name
-        )
+            parts, ev["episodes"], ev["seed"], start, out_dir, f"eval_{start}", run_name,
+            policy=policy,
+        )  # fmt: skip
     return out
