@@ -88,3 +88,24 @@ def test_transfer_variants_change_the_task():
     assert tasks["transfer_quad_peg"]["name"] == "quad_peg"
     assert tasks["transfer_chamfered"]["holes"]["chamfer"] == 0.5
     assert tasks["transfer_robot"]["name"] == "dual_peg_robot"
+
+
+def test_the_tuned_exploration_table_loads_and_differs_only_in_the_tuned_bounds():
+    from mddpg.exploration import parse_bounds
+
+    paper = compose_plain("train", [])["exploration_rules"]
+    tuned = compose_plain("train", ["rules/exploration@exploration_rules=tuned_robot"])
+    tuned = tuned["exploration_rules"]
+    parse_bounds(tuned, source="rules/exploration/tuned_robot.yaml")
+    changed = {
+        (group, key)
+        for group in paper
+        for key in paper[group]
+        if paper[group][key] != tuned[group][key]
+    }
+    assert changed == {
+        ("action_noise", "b_sigma"),
+        ("action_noise", "b_mu"),
+        ("param_noise", "update_rate"),
+        ("param_noise", "epsilon"),
+    }
