@@ -25,12 +25,14 @@ from mddpg.schema import Bool, ConfigError, Int, Invalid, Num, Schema, validate
 __all__ = [
     "AgentSchema",
     "EvalSchema",
+    "ParallelConfigError",
     "Parts",
     "TrainAppSchema",
     "TrainSchema",
     "Tables",
     "build",
     "check_config",
+    "check_parallel",
     "sync_acting_actor",
     "make_action_map",
 ]
@@ -225,8 +227,6 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     bounds = parse_bounds(
         cfg["exploration_rules"], source=_label(sources, "exploration_rules", "exploration_rules")
     )
-    from mddpg.runs.parallel import check_parallel
-
     check_parallel(cfg, _label(sources, "app", "train config"))
     if (cfg.get("env") or {}).get("kind", "sim") != "sim":
         from mddpg.robot.config import check_robot, safety_config
@@ -235,6 +235,34 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
         if robot is not None:
             safety_config(robot, task, _label(sources, "app", "train config"))
     return Tables(app, task, controller, table, bounds)
+
+
+class ParallelConfigError(ConfigError):
+    """``train.parallel_seeds`` > 1 with a setting that cannot run seeds in lockstep."""
+
+
+def check_parallel(cfg: Mapping[str, Any], source: str = "train config") -> None:
+    """Refuse, as one :class:`ParallelConfigError` line, what lockstep seeds cannot do: a real
+    robot (``env.kind`` other than ``sim``: one robot, one seed at a time) and
+    ``train.async_updates`` (its learner thread is a single agent's). No-op for one seed."""
+    n = int(cfg["train"].get("parallel_seeds", 1))
+    if n <= 1:
+        return
+    kind = (cfg.get("env") or {}).get("kind", "sim")
+    if kind != "sim":
+        raise ParallelConfigError(
+            source,
+            "train.parallel_seeds",
+            f"found {n} with env.kind '{kind}'; allowed: 1 on a robot (it runs one episode at "
+            "a time; sweep the seeds instead), or env.kind sim",
+        )
+    if cfg["train"].get("async_updates"):
+        raise ParallelConfigError(
+            source,
+            "train.parallel_seeds",
+            f"found {n} with train.async_updates true; allowed: 1 with async_updates, or "
+            "async_updates false (lockstep seeds update all agents in one call)",
+        )
 
 
 def make_action_map(controller: Any = "paper_sim") -> Any:

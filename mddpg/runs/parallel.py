@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from mddpg.runs.compose import build
+from mddpg.runs.compose import ParallelConfigError, build, check_parallel
 from mddpg.runs.files import (
     CHECKPOINT,
     METRICS,
@@ -46,7 +46,6 @@ from mddpg.runs.files import (
 )
 from mddpg.runs.lockstep import Lockstep, lockstep_train_loop
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule
-from mddpg.schema import ConfigError
 
 log = logging.getLogger("mddpg.train")
 
@@ -64,34 +63,6 @@ __all__ = [
 MARKER = "parallel.yaml"
 SEEDS_TABLE = "seeds.csv"
 _DROPPED = ("seed", "seeds", "train.parallel_seeds")  # overrides a seed folder does not inherit
-
-
-class ParallelConfigError(ConfigError):
-    """``train.parallel_seeds`` > 1 with a setting that cannot run seeds in lockstep."""
-
-
-def check_parallel(cfg: Mapping[str, Any], source: str = "train config") -> None:
-    """Refuse, as one :class:`ParallelConfigError` line, what lockstep seeds cannot do: a real
-    robot (``env.kind`` other than ``sim``: one robot, one seed at a time) and
-    ``train.async_updates`` (its learner thread is a single agent's). No-op for one seed."""
-    n = int(cfg["train"].get("parallel_seeds", 1))
-    if n <= 1:
-        return
-    kind = (cfg.get("env") or {}).get("kind", "sim")
-    if kind != "sim":
-        raise ParallelConfigError(
-            source,
-            "train.parallel_seeds",
-            f"found {n} with env.kind '{kind}'; allowed: 1 on a robot (it runs one episode at "
-            "a time; sweep the seeds instead), or env.kind sim",
-        )
-    if cfg["train"].get("async_updates"):
-        raise ParallelConfigError(
-            source,
-            "train.parallel_seeds",
-            f"found {n} with train.async_updates true; allowed: 1 with async_updates, or "
-            "async_updates false (lockstep seeds update all agents in one call)",
-        )
 
 
 def seed_config(cfg: Mapping[str, Any], seed: int) -> dict[str, Any]:
