@@ -94,9 +94,12 @@ class _Learner(threading.Thread):
         self.error: BaseException | None = None
         self.stopping = threading.Event()
         self.busy = threading.Event()  # a round asked for and not yet finished
+        self.idle = threading.Event()  # the opposite of busy: what a waiting collector waits on
+        self.idle.set()
         self.seconds = 0.0  # time spent in rounds
 
     def ask(self, episode: int) -> None:
+        self.idle.clear()
         self.busy.set()
         self.requests.put(episode)
 
@@ -127,9 +130,11 @@ class _Learner(threading.Thread):
                 self.seconds += time.perf_counter() - began
                 self.results.put((episode, n, losses))
                 self.busy.clear()
+                self.idle.set()
             except BaseException as exc:  # handed to the collector, which re-raises it
                 self.error = exc
                 self.busy.clear()
+                self.idle.set()
                 return
 
     def wait_idle(self, timeout: float | None = None) -> None:
@@ -141,7 +146,7 @@ class _Learner(threading.Thread):
                 break
             if deadline is not None and time.monotonic() > deadline:
                 raise LearnerFailed(f"the learner did not finish a round within {timeout} s")
-            self.busy.wait(POLL)
+            self.idle.wait(POLL)  # sleeps until the round ends (busy.wait would spin: it is set)
         if self.error is not None:
             err = self.error
             if isinstance(err, FloatingPointError):

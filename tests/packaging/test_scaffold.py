@@ -52,9 +52,9 @@ def test_refuses_to_overwrite_then_force(
     capsys.readouterr()
     assert main([str(tmp_path)]) == 1
     err = capsys.readouterr().err
-    n = len(shipped_files())
+    files = shipped_files()  # sorted: the first one is named
     assert err == (
-        f"mddpg-init: {tmp_path.resolve() / 'conf' / 'eval.yaml'} and {n - 1} more already exist;"
+        f"mddpg-init: {tmp_path.resolve() / files[0]} and {len(files) - 1} more already exist;"
         " nothing written (--force overwrites)\n"
     )
     assert edited.read_text() == "edited\n"  # untouched
