@@ -71,6 +71,16 @@ def _fmt(v: Any) -> Any:
 
 
 # ---------------------------------------------------------------------- metrics
+_SAID: set[str] = set()
+
+
+def _say_once(message: str) -> None:
+    """Log ``message`` once per process (a run of many seeds opens one writer per seed)."""
+    if message not in _SAID:
+        _SAID.add(message)
+        log.info(message)
+
+
 class MetricsWriter:
     """Appends one row per episode to ``metrics.csv`` (flushed per row) and, optionally, to
     TensorBoard (``tensorboard_dir``; skipped with a log line when tensorboard is missing).
@@ -103,7 +113,7 @@ class MetricsWriter:
             try:
                 from torch.utils.tensorboard import SummaryWriter
             except ImportError:
-                log.info("tensorboard is not installed: no TensorBoard logs (metrics.csv only)")
+                _say_once("tensorboard is not installed: no TensorBoard logs (metrics.csv only)")
             else:
                 self.tb = SummaryWriter(str(tensorboard_dir))
 
