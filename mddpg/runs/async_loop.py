@@ -13,7 +13,8 @@ goes on with the next episode::
 
 so a round overlaps the next episode, and the policy acting in an episode is at most one round
 old (the synchronous loop's is up to date: the two are not bit-identical). The replay buffer is
-shared under one lock (the learner draws a round's batches under it, then updates without it);
+shared under one lock (the learner's round, :func:`~mddpg.runs.loop.update_round`, draws each
+batch under it and updates without it);
 the metrics row of episode e (with round e's losses) is written when round e has finished.
 Checkpoints are taken with the learner idle, so a checkpoint holds every transition collected
 before it and the weights after every round asked for before it.
@@ -21,7 +22,8 @@ before it and the weights after every round asked for before it.
 Failures: an exception in the learner is re-raised in the collector at its next wait, as
 :class:`LearnerFailed` with the learner's message (the collector never waits without a
 timeout, and checks that the learner is alive while waiting); an exception in the collector
-(including Ctrl-C) stops the learner after its current update and is re-raised.
+(including Ctrl-C) stops the learner after its current round (the thread is a daemon: a
+  hung round cannot keep the process alive) and is re-raised.
 """
 
 from __future__ import annotations
@@ -38,7 +40,14 @@ from typing import Any
 import numpy as np
 
 from mddpg.runs.compose import Parts, sync_acting_actor
-from mddpg.runs.loop import MetricsSink, Schedule, episode_seed, run_episode
+from mddpg.runs.loop import (
+    MetricsSink,
+    Schedule,
+    episode_seed,
+    run_episode,
+    show_progress,
+    update_round,
+)
 
 __all__ = ["LearnerFailed", "LockedReplay", "train_loop_async"]
 
@@ -65,11 +74,6 @@ class LockedReplay:
         with self.lock:
             return self.inner.sample(batch_size, rng)
 
-    def sample_many(self, n: int, batch_size: int, rng: np.random.Generator) -> list[Any]:
-        """``n`` batches drawn under one acquisition (the same draws as ``n`` calls)."""
-        with self.lock:
-            return [self.inner.sample(batch_size, rng) for _ in range(n)]
-
     def __len__(self) -> int:
         with self.lock:
             return len(self.inner)
@@ -92,7 +96,6 @@ class _Learner(threading.Thread):
         self.requests: queue.Queue[int | None] = queue.Queue()
         self.results: queue.Queue[tuple[int, int, dict[str, float]]] = queue.Queue()
         self.error: BaseException | None = None
-        self.stopping = threading.Event()
         self.busy = threading.Event()  # a round asked for and not yet finished
         self.idle = threading.Event()  # the opposite of busy: what a waiting collector waits on
         self.idle.set()
@@ -104,29 +107,16 @@ class _Learner(threading.Thread):
         self.requests.put(episode)
 
     def run(self) -> None:
-        agent = self.parts.agent
-        batch = agent.cfg.batch_size
         while True:
             episode = self.requests.get()
             if episode is None:
                 return
             began = time.perf_counter()
             try:
-                n, losses = 0, {}
-                if len(self.replay) >= max(self.warmup, batch) and self.updates > 0:
-                    batches = self.replay.sample_many(self.updates, batch, self.parts.sample_rng)
-                    history = []
-                    for b in batches:
-                        if self.stopping.is_set():
-                            return
-                        history.append(agent.update(b))
-                    losses = {k: float(np.mean([h[k] for h in history])) for k in history[0]}
-                    if not all(math.isfinite(v) for v in losses.values()):
-                        raise FloatingPointError(
-                            f"episode {episode}: the losses are not finite ({losses}); "
-                            "lower the learning rates"
-                        )
-                    n = len(history)
+                try:  # the synchronous loop's round, on the locked replay
+                    n, losses = update_round(self.parts, self.updates, self.warmup)
+                except FloatingPointError as exc:
+                    raise FloatingPointError(f"episode {episode}: {exc}") from None
                 self.seconds += time.perf_counter() - began
                 self.results.put((episode, n, losses))
                 self.busy.clear()
@@ -156,7 +146,6 @@ class _Learner(threading.Thread):
             raise LearnerFailed("the learner thread stopped without finishing its round")
 
     def stop(self, timeout: float = 10.0) -> None:
-        self.stopping.set()
         self.requests.put(None)
         self.join(timeout)
 
@@ -210,13 +199,7 @@ def train_loop_async(
         recent.append(row)
         if on_episode is not None:
             on_episode(row)
-        if progress is not None:
-            progress.set_postfix(
-                success=f"{np.mean([r['success'] for r in recent]):.0%}",
-                steps=f"{np.mean([r['steps'] for r in recent]):.1f}",
-                refresh=False,
-            )
-            progress.update(1)
+        show_progress(progress, recent)
 
     try:
         for ep in range(start, schedule.episodes):

@@ -32,7 +32,15 @@ from mddpg.exploration import StepFeedback
 from mddpg.exploration.explorer import STAT_KEYS
 from mddpg.runs.compose import Parts
 
-__all__ = ["MetricsSink", "Schedule", "episode_seed", "run_episode", "train_loop", "update_round"]
+__all__ = [
+    "MetricsSink",
+    "Schedule",
+    "episode_seed",
+    "run_episode",
+    "show_progress",
+    "train_loop",
+    "update_round",
+]
 
 METRIC_COLUMNS = (
     "episode",
@@ -151,6 +159,22 @@ def update_round(parts: Parts, updates: int, warmup: int) -> tuple[int, dict[str
     return len(history), losses
 
 
+def show_progress(progress: Any, recent: deque[dict[str, Any]]) -> None:
+    """One episode more on a tqdm-like bar (None: nothing), with the success rate, mean steps
+    and noise scale of the ``recent`` rows (the last one just written)."""
+    if progress is None:
+        return
+    row = recent[-1]
+    sigma = row["ou_sigma"] if not math.isnan(row["ou_sigma"]) else row["param_sigma"]
+    progress.set_postfix(
+        success=f"{np.mean([r['success'] for r in recent]):.0%}",
+        steps=f"{np.mean([r['steps'] for r in recent]):.1f}",
+        sigma=f"{sigma:.3g}",
+        refresh=False,
+    )
+    progress.update(1)
+
+
 def train_loop(
     parts: Parts,
     schedule: Schedule,
@@ -186,15 +210,7 @@ def train_loop(
         )
         sink.write(row)
         recent.append(row)
-        if progress is not None:
-            sigma = row["ou_sigma"] if not math.isnan(row["ou_sigma"]) else row["param_sigma"]
-            progress.set_postfix(
-                success=f"{np.mean([r['success'] for r in recent]):.0%}",
-                steps=f"{np.mean([r['steps'] for r in recent]):.1f}",
-                sigma=f"{sigma:.3g}",
-                refresh=False,
-            )
-            progress.update(1)
+        show_progress(progress, recent)
         done = ep + 1
         final = done == schedule.episodes
         if on_checkpoint is not None and done % schedule.checkpoint_every == 0 and not final:
