@@ -23,7 +23,7 @@ Failures: an exception in the learner is re-raised in the collector at its next 
 :class:`LearnerFailed` with the learner's message (the collector never waits without a
 timeout, and checks that the learner is alive while waiting); an exception in the collector
 (including Ctrl-C) stops the learner after its current round (the thread is a daemon: a
-  hung round cannot keep the process alive) and is re-raised.
+hung round cannot keep the process alive) and is re-raised.
 """
 
 from __future__ import annotations
