@@ -20,8 +20,10 @@ statistics copied into the targets), with hand-written backward passes as
 * running statistics are ``(S, features)`` per layer (contiguous, written in place by the batch
   norm kernel), copied into the targets with one op.
 
-Rounding: where a wide call would take another code path than the single agent's (ATen's own
-loop in ``bmm`` for tiny products, a column-vectorised reduction whose tail falls elsewhere, the
+Rounding: where a wide call would take another code path than the single agent's (a batched
+or strided product that BLAS computes with another kernel on this CPU, found by probing each
+product's shapes and strides once per process: :func:`_product_way`; a column-vectorised
+reduction whose tail falls elsewhere, the
 batch-norm backward's vector tail for widths that are not a multiple of 16, a loss reduced over
 more elements), the stacked update does what the single agent does per seed instead, so each
 seed's update is bit-identical to its single update (``tests/parallel/test_stacked.py`` asserts
@@ -34,6 +36,7 @@ Loading and export go through ordinary :meth:`DDPG.state_dict` dicts (:meth:`loa
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -53,7 +56,6 @@ _GRAD_MASK = [True, True, True]
 _INPUT_MASK = [True, False, False]
 _VECTOR = 32  # floats: a multiple of every SIMD width torch's CPU reductions use here
 _BN_VECTOR = 16  # channels: widths the batch-norm backward kernel splits alike in both layouts
-_SMALL = 400  # rows * cols * contraction below which ATen's bmm does not call BLAS
 
 
 class StackedBatch:
@@ -100,20 +102,94 @@ def _row_segments(buf: Tensor, layout: FlatLayout, rows: Sequence[int]) -> list[
 
 
 def _bmm(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None = None) -> None:
-    """``out[k] = [bias[k] +] a[k] @ b[k]`` for every seed k, as the single agent's ``mm`` /
-    ``addmm`` computes it: ``torch.bmm`` (BLAS per seed) unless the product is below ATen's
-    size for BLAS in ``bmm`` (:data:`_SMALL`), where ``bmm`` switches to its own loop while
-    ``mm`` still calls BLAS; then one ``mm`` per seed."""
-    if a.shape[1] * a.shape[2] * b.shape[2] >= _SMALL:
-        torch.bmm(a, b, out=out)  # one batched BLAS call (baddbmm loops over the seeds here)
-        if bias is not None:  # the single agent's addmm adds the bias after the product too
-            out.add_(bias)
-        return
+    """``out[k] = [bias[k] +] a[k] @ b[k]`` for every seed k, with the bits of the single
+    agent's ``mm`` / ``addmm`` of seed k's contiguous tensors, by the fastest of the ways
+    that give exactly those bits for this call's shapes and strides on this CPU
+    (:func:`_product_way`)."""
+    _WAY_FUNCS[_product_way(a, b, out, bias)](a, b, out, bias)
+
+
+def _by_bmm(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> None:
+    """One ``torch.bmm``, the bias added after it (as ``addmm`` adds it after the product)."""
+    torch.bmm(a, b, out=out)
+    if bias is not None:
+        out.add_(bias)
+
+
+def _by_strided(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> None:
+    """One ``mm`` / ``addmm`` per seed on the strided slices, into the strided out."""
     for k in range(a.shape[0]):
         if bias is None:
             torch.mm(a[k], b[k], out=out[k])
         else:
             torch.addmm(bias[k, 0], a[k], b[k], out=out[k])
+
+
+def _by_copy(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> None:
+    """The single agent's call itself per seed: contiguous operands, a fresh result copied in
+    (always exact)."""
+    for k in range(a.shape[0]):
+        ak, bk = _canonical(a[k]), _canonical(b[k])
+        out[k].copy_(torch.mm(ak, bk) if bias is None else torch.addmm(bias[k, 0], ak, bk))
+
+
+_WAY_FUNCS = {"bmm": _by_bmm, "strided": _by_strided, "copy": _by_copy}
+_WAYS: dict[tuple, str] = {}  # a call's shapes and strides -> a key of _WAY_FUNCS
+_PROBES = 3  # random draws a way must reproduce bit for bit
+_TIMINGS = 5  # calls timed per exact way (the fastest median wins)
+
+
+def _canonical(t: Tensor) -> Tensor:
+    """A 2-D slice as the single agent holds it: contiguous in its orientation (row-major, or
+    the transpose of a contiguous tensor where the slice is column-major)."""
+    if t.stride(-1) == 1:
+        return t.contiguous()
+    return t.transpose(-1, -2).contiguous().transpose(-1, -2)
+
+
+def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
+    """Which way :func:`_bmm` computes a call of these shapes and strides, decided once per
+    process: every way of :data:`_WAY_FUNCS` runs on :data:`_PROBES` random draws in tensors
+    of the same shapes and strides and is compared bit for bit with ``_by_copy`` (the single
+    agent's operands and call); of the exact ones, the fastest. BLAS may take another kernel
+    for a batched call, a wider leading dimension or an output stride (seen on an AVX2 CPU
+    for products with 6 columns; on an AVX-512 one only below ATen's size for BLAS in
+    ``bmm``), so this is measured, not assumed."""
+    key = (
+        tuple(a.shape), a.stride(), tuple(b.shape), b.stride(), tuple(out.shape), out.stride(),
+        None if bias is None else (tuple(bias.shape), bias.stride()),
+    )  # fmt: skip
+    way = _WAYS.get(key)
+    if way is not None:
+        return way
+    gen = torch.Generator().manual_seed(len(_WAYS))
+
+    def like(t: Tensor) -> Tensor:
+        return torch.empty_strided(t.shape, t.stride()).copy_(torch.randn(t.shape, generator=gen))
+
+    exact = {"bmm": True, "strided": True}
+    probes = []
+    for _ in range(_PROBES):
+        pa, pb, po = like(a), like(b), like(out)
+        pbias = None if bias is None else like(bias)
+        ref = torch.empty_strided(out.shape, out.stride())
+        _by_copy(pa, pb, ref, pbias)
+        for name in exact:
+            if exact[name]:
+                _WAY_FUNCS[name](pa, pb, po, pbias)
+                exact[name] = torch.equal(po, ref)
+        probes.append((pa, pb, po, pbias))
+    seconds = {}
+    for name in [n for n, ok in exact.items() if ok] + ["copy"]:
+        times = []
+        for i in range(_TIMINGS):
+            began = time.perf_counter()
+            _WAY_FUNCS[name](*probes[i % _PROBES])
+            times.append(time.perf_counter() - began)
+        seconds[name] = sorted(times)[_TIMINGS // 2]
+    way = min(seconds, key=seconds.__getitem__)
+    _WAYS[key] = way
+    return way
 
 
 def _batch_sum(d: Tensor) -> Tensor:
@@ -196,9 +272,9 @@ class _Block:
         first: bool = True,
     ) -> Any:
         """Gradient w.r.t. the block's input (n, S, in); in train mode also writes the
-        parameter gradients. ``split``: return the input gradient as two parts (columns
-        ``:split`` and ``split:``, each contiguous), for the critic's concatenation; with
-        ``first=False`` the first part is not computed (None)."""
+        parameter gradients. ``split``: return the input gradient as two parts (views of columns
+        ``:split`` and ``split:``), for the critic's concatenation; with ``first=False`` the
+        first part is None."""
         x, a, z2, mu, invstd = cache
         n = a.shape[0]
         dz = self._relu_backward(da, a, 0)
@@ -225,19 +301,13 @@ class _Block:
             self.gb.copy_(_batch_sum(dz))
         if not need_dx:
             return None
+        dx = torch.empty(n, self.s, self.w.shape[2])
+        _bmm(dzt, self.w, dx.transpose(0, 1))
         if split is None:
-            dx = torch.empty(n, self.s, self.w.shape[2])
-            _bmm(dzt, self.w, dx.transpose(0, 1))
             return dx
-        parts: list[Tensor | None] = []
-        for i, w in enumerate((self.w[:, :, :split], self.w[:, :, split:])):  # contiguous halves
-            if i == 0 and not first:
-                parts.append(None)
-                continue
-            d = torch.empty(n, self.s, w.shape[2])
-            _bmm(dzt, w, d.transpose(0, 1))
-            parts.append(d)
-        return parts[0], parts[1]
+        # the whole product, then its halves (views), as the single agent slices its dh: a
+        # product with half the columns may take another BLAS kernel (other bits)
+        return (dx[:, :, :split] if first else None), dx[:, :, split:]
 
     def _bn_backward_per_seed(self, dz: Tensor, z2: Tensor, mu: Tensor, invstd: Tensor) -> Tensor:
         """Train-mode batch-norm backward one seed at a time on contiguous (n, out) slices:

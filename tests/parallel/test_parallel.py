@@ -74,6 +74,29 @@ def test_seed_folders_are_the_single_runs(tmp_path: Path) -> None:
     assert float(table[1]["mddpg_success_rate"]) == single["mddpg"]["success_rate"]
 
 
+def test_figures_first_draws_only_the_first_seeds_pngs(tmp_path: Path) -> None:
+    """Catches: ``train.figures=first`` drawing every seed's PNGs or none, a seed's CSVs left
+    out with its PNGs, and the shared P controller row (one run for all seeds, every start)
+    differing from what a single run of that seed writes."""
+    extra = ["eval.extra_starts=[robustness]", "eval.episodes=2"]
+    cfg = composed([*RUN, "train.figures=first", *extra])
+    out = tmp_path / "par"
+    train_parallel(cfg, out)
+    pngs = ("curves.png", "eval_forces.png", "eval_robustness_forces.png")
+    csvs = ("eval_episodes.csv", "eval_summary.csv", "eval_robustness_episodes.csv")
+    first, second = seed_folder(out, 3), seed_folder(out, 4)
+    for name in (*pngs, *csvs):
+        assert (first / name).is_file(), name
+    for name in pngs:
+        assert not (second / name).exists(), name
+    single_cfg = seed_config(composed([*RUN, "train.figures=none", *extra]), 4)
+    train(single_cfg, tmp_path / "single")
+    for name in pngs:
+        assert not (tmp_path / "single" / name).exists(), name
+    for name in csvs:
+        assert (second / name).read_text() == (tmp_path / "single" / name).read_text(), name
+
+
 def test_parallel_run_resumes_as_a_whole_and_seed_folders_alone(
     tmp_path: Path, no_figures: None
 ) -> None:
