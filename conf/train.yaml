@@ -60,6 +60,10 @@ train:
   parallel_seeds: ${seeds}   # seeds trained in lockstep in this process (batched env and nets)
   async_updates: false       # updates in a learner thread beside the collection (the robot:
                              # a round overlaps the next episode; mddpg/runs/async_loop.py)
+  figures: all               # PNGs of the run folder (curves.png, eval_*_forces.png): all |
+                             # first (parallel seeds: the first seed's folder only; exp=fig*,
+                             # paper, transfer: each PNG costs ~1 s, the CSVs are all written) |
+                             # none. Draw them later: mddpg-plot-curves, mddpg-eval
 
 eval:
   episodes: 50               # the paper's test runs

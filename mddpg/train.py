@@ -116,16 +116,18 @@ def train(
     log.info(
         "trained %d episodes in %.1f s", schedule.episodes - start, time.perf_counter() - began
     )
-    from mddpg.analysis.curves import load_metrics, plot_run
+    figures = t.get("figures", "all") != "none"
+    if figures:
+        from mddpg.analysis.curves import load_metrics, plot_run
 
-    plot_run(
-        load_metrics(out_dir / METRICS),
-        out_dir / "curves.png",
-        title=f"{out_dir.name}: {parts.env.task.name}",
-    )
+        plot_run(
+            load_metrics(out_dir / METRICS),
+            out_dir / "curves.png",
+            title=f"{out_dir.name}: {parts.env.task.name}",
+        )
     from mddpg.runs.evaluation import final_evaluation
 
-    return final_evaluation(parts, cfg, out_dir)
+    return final_evaluation(parts, cfg, out_dir, figure=figures)
 
 
 def checkpointed_episode(out_dir: Path) -> int:

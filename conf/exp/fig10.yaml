@@ -7,6 +7,8 @@
 # be told apart there; from search-phase starts the P controller needs ~38 steps here, which
 # leaves room for a better policy.
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

@@ -5,6 +5,8 @@
 #   mddpg-train -m exp=fig11 [seeds=N]      # 1 variant x 20 seeds
 # Task: dual_peg_robot (Fig. 11 is a robot result; see exp=fig10 for why not dual_peg).
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

@@ -6,6 +6,8 @@
 # Task: dual_peg_robot: on the rigid dual_peg every policy breaks the force limit at the first
 # step from this start (issue 8), so the claim cannot be tested there.
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

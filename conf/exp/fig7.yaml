@@ -10,6 +10,8 @@
 # same comparison on the robot-like task is exp=fig10 (robot_time_force against robot_fuzzy).
 # 20 seeds: 10 gave intervals too wide for a verdict on most comparisons (issue 9).
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

@@ -5,6 +5,8 @@
 # Task: dual_peg, the paper's simulation, where Fig. 8 was made (the exploration strategies
 # differ in how fast they converge there; their final policies are all near 17 steps).
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

@@ -7,6 +7,8 @@
 # Each variant (conf/variant/transfer_*.yaml): three pegs, four pegs, chamfered holes and the
 # robot-like task, 300 episodes of the simulation schedule; init_from=null is from scratch.
 seeds: 20
+train:
+  figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
 hydra:
   sweeper:
     params:

@@ -15,6 +15,7 @@ seeds: 3
 objective: steps
 train:
   progress: false
+  figures: none
 eval:
   episodes: 10
 hydra:

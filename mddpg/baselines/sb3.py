@@ -241,7 +241,8 @@ def final_evaluation(
     def trained(obs: np.ndarray) -> np.ndarray:
         return model.predict(norm(obs), deterministic=True)[0]
 
-    return evaluation.final_evaluation(parts, cfg, out_dir, policy=(name, trained))
+    figure = cfg["train"].get("figures", "all") != "none"
+    return evaluation.final_evaluation(parts, cfg, out_dir, policy=(name, trained), figure=figure)
 
 
 def train_sb3(
@@ -271,13 +272,14 @@ def train_sb3(
         metrics.close()
     log.info("trained %d episodes of %s in %.1f s", t.episodes, sb3.algo, done.seconds)
     done.model.save(out_dir / MODEL_FILE)
-    from mddpg.analysis.curves import load_metrics, plot_run
+    if cfg["train"].get("figures", "all") != "none":
+        from mddpg.analysis.curves import load_metrics, plot_run
 
-    plot_run(
-        load_metrics(out_dir / METRICS),
-        out_dir / "curves.png",
-        title=f"{out_dir.name}: {parts.env.task.name}, SB3 {sb3.algo}",
-    )
+        plot_run(
+            load_metrics(out_dir / METRICS),
+            out_dir / "curves.png",
+            title=f"{out_dir.name}: {parts.env.task.name}, SB3 {sb3.algo}",
+        )
     return final_evaluation(sb3.algo, done.model, parts, cfg, out_dir)
 
 

@@ -78,6 +78,7 @@ class TrainSchema(Schema):
     threads: Int = Field(ge=1)
     parallel_seeds: Int = Field(ge=1, le=256)
     async_updates: Bool = False
+    figures: Literal["all", "first", "none"] = "all"
 
 
 StartName = Literal["random", "robustness", "search", "exact"]

@@ -141,10 +141,12 @@ def write_results(
     results: Mapping[str, list[EpisodeTrace]],
     prefix: str = "eval",
     plot: Mapping[str, Any] | None = None,
+    figure: bool = True,
 ) -> list[Path]:
     """``<prefix>_episodes.csv`` (one row per policy and episode), ``<prefix>_summary.csv``
-    and ``<prefix>_forces.png`` (the first episode's traces of every policy, like Figs. 11-12;
-    ``plot`` are keyword arguments of :func:`mddpg.analysis.traces.plot_traces`)."""
+    and, with ``figure``, ``<prefix>_forces.png`` (the first episode's traces of every policy,
+    like Figs. 11-12; ``plot`` are keyword arguments of
+    :func:`mddpg.analysis.traces.plot_traces`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     episodes = out_dir / f"{prefix}_episodes.csv"
     with episodes.open("w", newline="") as fh:
@@ -186,12 +188,14 @@ def write_results(
         for name, traces in results.items():
             s = summarise(traces)
             w.writerow([name, *(f"{s[k]:.6g}" for k in SUMMARY_KEYS)])
-    figure = out_dir / f"{prefix}_forces.png"
+    if not figure:
+        return [episodes, summary]
+    png = out_dir / f"{prefix}_forces.png"
     from mddpg.analysis.traces import plot_traces
 
     first = {name: traces[0] for name, traces in results.items() if traces}
-    plot_traces(first, figure, **dict(plot or {}))
-    return [episodes, summary, figure]
+    plot_traces(first, png, **dict(plot or {}))
+    return [episodes, summary, png]
 
 
 def p_controller_env(env: Any) -> Any:
@@ -213,13 +217,20 @@ def compare_with_p_controller(
     run_name: str = "",
     pose: Any = None,
     policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
+    figure: bool = True,
+    p_cache: dict[tuple, list[EpisodeTrace]] | None = None,
 ) -> dict[str, dict[str, float]]:
     """The trained policy (deterministic, on normalised observations) and the P controller
     alone (the zero revision) from the same start poses (``start`` a start mode; ``exact`` with
-    ``pose``); writes :func:`write_results` files and ``<prefix>_summary.txt``, prints the
-    table, returns :func:`summarise` per policy. ``policy``: ``(name, act(raw obs) -> action)``
-    of another learner (e.g. ``("td3", ...)``); default ``("mddpg", parts.agent on the
-    normalised observation)``."""
+    ``pose``); writes :func:`write_results` files (the PNG with ``figure``) and
+    ``<prefix>_summary.txt``, prints the table, returns :func:`summarise` per policy.
+    ``policy``: ``(name, act(raw obs) -> action)`` of another learner (e.g. ``("td3", ...)``);
+    default ``("mddpg", parts.agent on the normalised observation)``.
+
+    ``p_cache``: the P controller's traces by ``(start, episodes, seed, pose)``, reused when
+    present and stored when not. Pass one dict only for runs whose task, controller and reward
+    are equal (the seeds of a parallel run): the P controller's episodes depend on nothing else.
+    """
     agent, norm, task = parts.agent, parts.normalize, parts.env.task
 
     def trained(obs: np.ndarray) -> np.ndarray:
@@ -227,10 +238,16 @@ def compare_with_p_controller(
 
     name, act = policy or ("mddpg", trained)
     results = evaluate_policies(parts.env, {name: act}, episodes, seed, start, pose)
-    p_env = p_controller_env(parts.env)
-    results.update(
-        evaluate_policies(p_env, {"p_controller": zero_policy}, episodes, seed, start, pose)
-    )
+    key = (start, int(episodes), int(seed), None if pose is None else tuple(pose))
+    if p_cache is not None and key in p_cache:
+        results["p_controller"] = p_cache[key]
+    else:
+        p_env = p_controller_env(parts.env)
+        results.update(
+            evaluate_policies(p_env, {"p_controller": zero_policy}, episodes, seed, start, pose)
+        )
+        if p_cache is not None:
+            p_cache[key] = results["p_controller"]
     title = f"{run_name or out_dir.name}: {task.name}, start={start}"
     plot = {
         "goal_depth": task.goal_depth,
@@ -238,7 +255,7 @@ def compare_with_p_controller(
         "max_moment": task.max_moment,
         "title": title,
     }
-    write_results(out_dir, results, prefix=prefix, plot=plot)
+    write_results(out_dir, results, prefix=prefix, plot=plot, figure=figure)
     text = format_summary(results, f"evaluation: {episodes} episodes, start={start}")
     (out_dir / f"{prefix}_summary.txt").write_text(text + "\n")
     print(text)
@@ -251,19 +268,21 @@ def final_evaluation(
     out_dir: Path,
     run_name: str = "",
     policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
+    figure: bool = True,
+    p_cache: dict[tuple, list[EpisodeTrace]] | None = None,
 ):
     """The end of a training run: :func:`compare_with_p_controller` from ``eval.start``
     (files ``eval_*``) and from each of ``eval.extra_starts`` (files ``eval_<start>_*``), the
     same ``eval.episodes`` and ``eval.seed``. Returns the summaries of ``eval.start``; those of
-    the extra starts are in their files."""
+    the extra starts are in their files. ``figure`` and ``p_cache`` as there."""
     ev = cfg["eval"]
     out = compare_with_p_controller(
         parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", run_name, ev.get("pose"),
-        policy,
+        policy, figure, p_cache,
     )  # fmt: skip
     for start in ev.get("extra_starts") or ():
         compare_with_p_controller(
             parts, ev["episodes"], ev["seed"], start, out_dir, f"eval_{start}", run_name,
-            policy=policy,
+            policy=policy, figure=figure, p_cache=p_cache,
         )  # fmt: skip
     return out

@@ -241,14 +241,24 @@ def train_parallel(
         time.perf_counter() - began,
     )
     summaries = []
+    p_cache: dict = {}  # the seeds share task, controller and reward: one P controller run
     for k, folder in enumerate(folders):
-        plot_run(
-            load_metrics(folder / METRICS),
-            folder / "curves.png",
-            title=f"{out_dir.name}/{folder.name}: {parts[k].env.task.name}",
-        )
+        figures = t.get("figures", "all") == "all" or (t.get("figures") == "first" and k == 0)
+        if figures:
+            plot_run(
+                load_metrics(folder / METRICS),
+                folder / "curves.png",
+                title=f"{out_dir.name}/{folder.name}: {parts[k].env.task.name}",
+            )
         summaries.append(
-            final_evaluation(parts[k], cfgs[k], folder, f"{out_dir.name}/{folder.name}")
+            final_evaluation(
+                parts[k],
+                cfgs[k],
+                folder,
+                f"{out_dir.name}/{folder.name}",
+                figure=figures,
+                p_cache=p_cache,
+            )  # fmt: skip
         )
     _write_seeds_table(out_dir / SEEDS_TABLE, seeds, folders, summaries)
     return summaries

@@ -106,3 +106,40 @@ def test_evaluation_accepts_every_start_mode_and_an_exact_pose(
     assert search["p_controller"]["success_rate"] == 0.0
     assert search["p_controller"]["peak_force"] > 150.0
     assert (tmp_path / "s" / "eval_search_forces.png").is_file()
+
+
+def test_p_cache_reuses_the_p_controller_episodes_and_writes_the_same_files(
+    trained_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Catches: a cached P controller row that differs from a computed one; the cache keyed
+    without the start, count or seed (a wrong row reused); the PNG drawn with figure=False."""
+    import mddpg.runs.evaluation as evaluation
+
+    state = load_checkpoint(trained_run / CHECKPOINT)
+    parts = build(state["config"])
+    restore(parts, state)
+    cache: dict = {}
+    fresh = compare_with_p_controller(parts, 3, 11, "random", tmp_path / "a", p_cache=cache)
+    assert list(cache) == [("random", 3, 11, None)]
+    calls: list[set] = []
+    real = evaluation.evaluate_policies
+
+    def counting(env, policies, *a, **k):
+        calls.append(set(policies))
+        return real(env, policies, *a, **k)
+
+    monkeypatch.setattr(evaluation, "evaluate_policies", counting)
+    again = compare_with_p_controller(
+        parts, 3, 11, "random", tmp_path / "b", p_cache=cache, figure=False
+    )
+    assert calls == [{"mddpg"}]  # the P controller came from the cache
+    assert again == fresh
+    for name in ("eval_episodes.csv", "eval_summary.csv"):
+        assert (tmp_path / "b" / name).read_text() == (tmp_path / "a" / name).read_text()
+    assert (tmp_path / "a" / "eval_forces.png").is_file()
+    assert not (tmp_path / "b" / "eval_forces.png").exists()
+    compare_with_p_controller(parts, 2, 11, "random", tmp_path / "c", p_cache=cache)
+    compare_with_p_controller(parts, 3, 12, "random", tmp_path / "d", p_cache=cache)
+    compare_with_p_controller(parts, 3, 11, "robustness", tmp_path / "e", p_cache=cache)
+    assert calls[1:] == [{"mddpg"}, {"p_controller"}] * 3  # each a new key: computed
+    assert len(cache) == 4
