@@ -126,6 +126,35 @@ def _first_line(text: str) -> str:
     return re.sub(r"\s+", " ", out)
 
 
+# the launcher and sweeper plugins of the extras: a module of theirs -> (what it is, the extra)
+_PLUGINS = {
+    "hydra_submitit_launcher": ("hydra/launcher=submitit_slurm|submitit_local", "cluster"),
+    "submitit": ("hydra/launcher=submitit_slurm|submitit_local", "cluster"),
+    "hydra_ray_launcher": ("hydra/launcher=ray", "cluster"),
+    "ray": ("hydra/launcher=ray", "cluster"),
+    "hydra_optuna_sweeper": ("hydra/sweeper=optuna (exp=tune_exploration)", "tune"),
+    "optuna": ("hydra/sweeper=optuna (exp=tune_exploration)", "tune"),
+}
+
+
+def missing_plugin(exc: BaseException) -> str | None:
+    """One line for a launcher or sweeper plugin (or its package) that is not installed:
+    Hydra raises ``RuntimeError('Unknown plugin class ...')`` for a plugin it did not find and
+    the plugin a ``ModuleNotFoundError`` for its package; None for other errors."""
+    text = str(exc)
+    name = getattr(exc, "name", None) if isinstance(exc, ModuleNotFoundError) else None
+    if not (name or "Unknown plugin class" in text or "IS THE PLUGIN INSTALLED" in text):
+        return None
+    for module, (what, extra) in _PLUGINS.items():
+        if (name or "").split(".")[0] == module or f".{module}." in text or f"'{module}" in text:
+            return (
+                f"{what}: its plugin is not installed ({_first_line(text)}); "
+                f"allowed: install the {extra} extra (pip install 'mddpg[{extra}]'), or the "
+                "default launcher (hydra/launcher=joblib)"
+            )
+    return None
+
+
 def hydra_app(
     config_name: str, schema: Any = None
 ) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
@@ -171,6 +200,11 @@ def hydra_app(
                 raise SystemExit(f"error: {exc}") from None
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+            except (RuntimeError, ImportError) as exc:
+                line = missing_plugin(exc)
+                if line is None:
+                    raise  # a bug: keep its traceback
+                raise SystemExit(f"error: {line}") from None
 
         return main
 

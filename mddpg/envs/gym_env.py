@@ -107,6 +107,7 @@ class PegInHoleEnv(_Common, gym.Env):
     ):
         """``mount_solver``: as :class:`mddpg.envs.sim.BatchedPegInHole`'s."""
         self.task = task
+        self._mount_solver = mount_solver
         self.geom = Geometry.from_task(task)
         self.action_map = action_map
         self.reward_fn = reward_fn
@@ -133,6 +134,11 @@ class PegInHoleEnv(_Common, gym.Env):
         self.steps = 0
         self.f_max = self.m_max = 0.0
         self._rng = np.random.default_rng()
+
+    def with_action_map(self, action_map: ActionMap) -> PegInHoleEnv:
+        """The same task, reward and mount solver with another action map (e.g. the P
+        controller's, for a ``direct`` policy's comparison row)."""
+        return type(self)(self.task, action_map, self.reward_fn, self._mount_solver)
 
     def _measure(self, fm: list[float]) -> list[float]:
         if self._use_sens:

@@ -91,6 +91,11 @@ class RobotEnv(gym.Env):
         self.stop_pose: np.ndarray | None = None  # where the last stop happened (mm, deg)
         self.latencies: list[float] = []  # round trips of this episode's MOVEs (s)
 
+    def with_action_map(self, action_map: Any) -> RobotEnv:
+        """The same robot (link and safety layer shared), task, reward and start with another
+        action map (the P controller's row of a ``direct`` policy's evaluation)."""
+        return RobotEnv(self.task, action_map, self.reward_fn, self.link, self.safety, self.start)
+
     # ------------------------------------------------------------------ geometry
     def depth(self, pose: np.ndarray) -> tuple[float, list[float]]:
         """Insertion depth (mm, min over pegs) and per-peg depths at ``pose``."""

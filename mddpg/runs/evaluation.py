@@ -204,7 +204,7 @@ def p_controller_env(env: Any) -> Any:
     amap = env.action_map
     if getattr(amap, "mode", "multiplicative") != "direct":
         return env
-    return type(env)(env.task, amap.p_controller(), env.reward_fn)
+    return env.with_action_map(amap.p_controller())
 
 
 def compare_with_p_controller(

@@ -138,3 +138,25 @@ def test_a_safety_clamp_tighter_than_the_controller_is_refused(make_robot):
     robot = make_robot(TASK)
     with pytest.raises(ConfigError, match=r"robot.safety.step_limit.z: found 1 mm, less than"):
         make_env(robot.port, "robot.safety.step_limit.z=1.0")
+
+
+def test_a_direct_policys_p_controller_row_runs_on_the_same_robot(make_robot, tmp_path):
+    """Catches: the P controller row of a ``controller.mode=direct`` evaluation rebuilding the
+    env as ``type(env)(task, map, reward)``, which a RobotEnv (link, safety layer) cannot be;
+    the row using the direct map or another link."""
+    from mddpg.runs.evaluation import compare_with_p_controller, p_controller_env
+
+    robot = make_robot(TASK)
+    env, parts = make_env(robot.port, "controller.mode=direct")
+    p_env = p_controller_env(env)
+    assert p_env is not env and type(p_env) is type(env)
+    assert p_env.link is env.link and p_env.safety is env.safety and p_env.task is env.task
+    assert env.action_map.mode == "direct" and p_env.action_map.mode != "direct"
+    summary = compare_with_p_controller(parts, 1, 5, "search", tmp_path)
+    assert set(summary) == {"mddpg", "p_controller"}
+    assert summary["p_controller"]["success_rate"] == 1.0  # the P controller inserts
+    sim = PegInHoleEnv(load_task(TASK), env.action_map, env.reward_fn, mount_solver="numpy")
+    p_sim = p_controller_env(sim)
+    assert type(p_sim) is PegInHoleEnv and p_sim.action_map.mode != "direct"
+    assert p_sim.task is sim.task and p_sim.reward_fn is sim.reward_fn
+    assert type(p_sim.solver) is type(sim.solver)  # the mount solver kept
