@@ -4,12 +4,16 @@ Two routes: joining an instance the test starts with ``ray start --head`` (as on
 where ``ray start`` runs on every node), and the launcher's own instance (``address: null``
 with no instance around). Every Ray address stays on the loopback interface
 (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` makes Ray use 127.0.0.1 for this node), Ray sends no
-usage statistics, and its session files go to a temporary folder removed afterwards.
+usage statistics, and its session files go to a temporary folder removed afterwards. Ray
+2.5x starts with token authentication on and ``ray start`` refuses to run without a token:
+each test makes one in its temporary folder (``RAY_AUTH_TOKEN_PATH``, for the head and the
+sweep), so nothing is written to ``~/.ray``.
 """
 
 from __future__ import annotations
 
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -36,6 +40,15 @@ def ray_temp() -> Iterator[str]:
     shutil.rmtree(folder, ignore_errors=True)
 
 
+@pytest.fixture
+def ray_env(tmp_path: Path) -> dict[str, str]:
+    """:data:`RAY_ENV` plus this test's own authentication token (a file only it reads)."""
+    token = tmp_path / "ray_auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    return {**RAY_ENV, "RAY_AUTH_TOKEN_PATH": str(token)}
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -43,7 +56,7 @@ def free_port() -> int:
 
 
 @pytest.fixture
-def ray_head(tmp_path: Path, ray_temp: str) -> Iterator[str]:
+def ray_head(tmp_path: Path, ray_temp: str, ray_env: dict[str, str]) -> Iterator[str]:
     """A Ray head node with 2 CPUs on 127.0.0.1, started for the test in ``<tmp>/head`` and
     stopped after it (SIGTERM to its ``ray start --block``, which stops the Ray processes it
     started); yields its address."""
@@ -63,7 +76,7 @@ def ray_head(tmp_path: Path, ray_temp: str) -> Iterator[str]:
             cwd=cwd,
             stdout=out,
             stderr=subprocess.STDOUT,
-            env={**os.environ, **RAY_ENV},
+            env={**os.environ, **ray_env},
             start_new_session=True,
         )
     try:
@@ -90,7 +103,7 @@ def same_numbers_as_joblib(runs: dict[int, Path], joblib_sweep: tuple[Sweep, dic
 
 @pytest.mark.slow
 def test_ray_sweep_on_an_instance_started_by_ray_start(
-    tmp_path: Path, ray_head: str, joblib_sweep: tuple[Sweep, dict]
+    tmp_path: Path, ray_head: str, ray_env: dict[str, str], joblib_sweep: tuple[Sweep, dict]
 ) -> None:
     # as on a cluster: Ray's workers write where `ray start` ran unless the folder is absolute
     cwd = tmp_path / "driver"
@@ -100,7 +113,7 @@ def test_ray_sweep_on_an_instance_started_by_ray_start(
         "hydra/launcher=ray",
         f"hydra.launcher.ray.init.address={ray_head}",
         f"hydra.sweep.dir={cwd}/multirun/train/fig",
-        env={**RAY_ENV, "RAY_ADDRESS": ""},
+        env={**ray_env, "RAY_ADDRESS": ""},
         timeout=300,
     )
     runs = check_runs(sweep)  # the jobs ran in Ray's worker processes
@@ -112,7 +125,7 @@ def test_ray_sweep_on_an_instance_started_by_ray_start(
 
 @pytest.mark.slow
 def test_ray_sweep_on_the_launchers_own_instance(
-    tmp_path: Path, ray_temp: str, joblib_sweep: tuple[Sweep, dict]
+    tmp_path: Path, ray_temp: str, ray_env: dict[str, str], joblib_sweep: tuple[Sweep, dict]
 ) -> None:
     need("hydra_plugins.hydra_ray_launcher", "hydra-ray-launcher")
     sweep = run_sweep(
@@ -121,7 +134,7 @@ def test_ray_sweep_on_the_launchers_own_instance(
         "+hydra.launcher.ray.init.num_cpus=2",
         "+hydra.launcher.ray.init.include_dashboard=false",
         f"+hydra.launcher.ray.init._temp_dir={ray_temp}",
-        env={**RAY_ENV, "RAY_ADDRESS": ""},
+        env={**ray_env, "RAY_ADDRESS": ""},
         timeout=300,
     )
     runs = check_runs(sweep)
