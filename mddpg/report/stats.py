@@ -166,20 +166,30 @@ def difference(
     return Estimate(point, float(ci[0][0]), float(ci[1][0]), n)
 
 
+def pairwise_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """rliable's :func:`~rliable.metrics.probability_of_improvement` of ``x`` (n, tasks) over
+    ``y`` (m, tasks) without its Mann-Whitney call per task: the share of pairs ``(i, k)``
+    with ``x[i] > y[k]``, ties counting half, averaged over the tasks; a (1,) array. The same
+    number (its U statistic over n m), in one comparison of all pairs: rliable's scipy call
+    per bootstrap resample took half of a 20-seed report's time."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    greater = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
+    ties = (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
+    return np.array([float(np.mean(greater + 0.5 * ties))])
+
+
 def improvement(a: np.ndarray, b: np.ndarray, boot: Bootstrap) -> Estimate:
     """The probability that a run of ``a`` scores higher than a run of ``b`` (ties count half),
-    with its interval (rliable's probability of improvement; sides resampled independently).
-    For a metric where lower is better pass the negated scores."""
+    with its interval (rliable's probability of improvement, computed by
+    :func:`pairwise_improvement`, with rliable's bootstrap, the sides resampled
+    independently). For a metric where lower is better pass the negated scores."""
     from rliable.library import StratifiedIndependentBootstrap
-    from rliable.metrics import probability_of_improvement
 
     a, b = _finite(a), _finite(b)
     n = min(len(a), len(b))
     if n == 0:
         return Estimate.none()
-
-    def poi(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.array([probability_of_improvement(x, y)])
+    poi = pairwise_improvement
 
     point = float(poi(a[:, None], b[:, None])[0])
     bs = StratifiedIndependentBootstrap(a[:, None], b[:, None])
