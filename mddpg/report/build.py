@@ -122,8 +122,7 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
     write_csv(out / "eval_tests.csv", eval_rec)
     write_csv(out / "curves.csv", _curve_records(curve_map))
 
-    wall = [r.wall_time for r in runs]
-    known = [w for w in wall if math.isfinite(w)]
+    training, jobs = training_time(runs)
     seconds = time.perf_counter() - t0
     facts = [
         ("generated", provenance.now()),
@@ -133,8 +132,9 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
         ("variants", _variants_text(variants)),
         (
             "training wall time",
-            f"{provenance.duration(sum(known))} in all (sum over {len(known)} runs of the last "
-            "wall_time of metrics.csv)",
+            f"{provenance.duration(training)} in all (sum over {jobs} training jobs of the last "
+            "wall_time of metrics.csv; the seeds of a parallel run share one clock and count "
+            "once, with their longest)",
         ),
         ("report time", f"{provenance.duration(seconds)} (statistics, figures, traces)"),
         ("claims", claims_source or "none (claims=null)"),
@@ -155,6 +155,25 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
         skipped,
     )
     return Document("MDDPG report", facts, sections)
+
+
+PARALLEL_MARKER = "parallel.yaml"  # mddpg.runs.parallel.MARKER (not imported: it needs torch)
+
+
+def training_time(runs: Sequence) -> tuple[float, int]:
+    """(seconds, jobs): the training wall time of ``runs`` summed over the jobs that trained
+    them. The seeds of a parallel run (folders ``seed_<k>`` beside a ``parallel.yaml``) ran
+    together, each ``wall_time`` the whole run's clock: they count once, with their longest.
+    Runs without a finite wall time are left out."""
+    jobs: dict[Path, float] = {}
+    for r in runs:
+        w = r.wall_time
+        if not math.isfinite(w):
+            continue
+        parent = Path(r.path).parent
+        key = parent if (parent / PARALLEL_MARKER).is_file() else Path(r.path)
+        jobs[key] = max(jobs.get(key, 0.0), w)
+    return float(sum(jobs.values())), len(jobs)
 
 
 def _runs_text(runs: Sequence, skipped: Sequence[Skipped]) -> str:
