@@ -146,7 +146,7 @@ def missing_plugin(exc: BaseException) -> str | None:
     if not (name or "Unknown plugin class" in text or "IS THE PLUGIN INSTALLED" in text):
         return None
     for module, (what, extra) in _PLUGINS.items():
-        if (name or "").split(".")[0] == module or f".{module}." in text or f"'{module}" in text:
+        if name == module or (name is None and (f".{module}." in text or f"'{module}" in text)):
             return (
                 f"{what}: its plugin is not installed ({_first_line(text)}); "
                 f"allowed: install the {extra} extra (pip install 'mddpg[{extra}]'), or the "

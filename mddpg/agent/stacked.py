@@ -136,7 +136,18 @@ def _by_copy(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> None:
 _WAY_FUNCS = {"bmm": _by_bmm, "strided": _by_strided, "copy": _by_copy}
 _WAYS: dict[tuple, str] = {}  # a call's shapes and strides -> a key of _WAY_FUNCS
 _PROBES = 3  # random draws a way must reproduce bit for bit
+_ALIGN = 64  # bytes: BLAS kernels may round differently for operands that start elsewhere
 _TIMINGS = 5  # calls timed per exact way (the fastest median wins)
+
+
+def _layout(t: Tensor) -> tuple:
+    """What of a tensor may change a product's kernel: shape, strides, dtype, alignment."""
+    return tuple(t.shape), t.stride(), t.dtype, t.data_ptr() % _ALIGN
+
+
+def _same_bits(x: Tensor, y: Tensor) -> bool:
+    """Equal bit for bit (``torch.equal`` takes -0.0 for 0.0)."""
+    return torch.equal(x.contiguous().view(torch.int32), y.contiguous().view(torch.int32))
 
 
 def _canonical(t: Tensor) -> Tensor:
@@ -150,14 +161,15 @@ def _canonical(t: Tensor) -> Tensor:
 def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
     """Which way :func:`_bmm` computes a call of these shapes and strides, decided once per
     process: every way of :data:`_WAY_FUNCS` runs on :data:`_PROBES` random draws in tensors
-    of the same shapes and strides and is compared bit for bit with ``_by_copy`` (the single
-    agent's operands and call); of the exact ones, the fastest. BLAS may take another kernel
+    of the same shapes, strides, dtype and alignment (and the same torch thread count) and is
+    compared bit for bit with ``_by_copy`` (the single agent's operands and call); of the exact
+    ones, the fastest. BLAS may take another kernel
     for a batched call, a wider leading dimension or an output stride (seen on an AVX2 CPU
     for products with 6 columns; on an AVX-512 one only below ATen's size for BLAS in
     ``bmm``), so this is measured, not assumed."""
     key = (
-        tuple(a.shape), a.stride(), tuple(b.shape), b.stride(), tuple(out.shape), out.stride(),
-        None if bias is None else (tuple(bias.shape), bias.stride()),
+        *(_layout(t) for t in (a, b, out)), None if bias is None else _layout(bias),
+        torch.get_num_threads(),
     )  # fmt: skip
     way = _WAYS.get(key)
     if way is not None:
@@ -165,7 +177,15 @@ def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
     gen = torch.Generator().manual_seed(len(_WAYS))
 
     def like(t: Tensor) -> Tensor:
-        return torch.empty_strided(t.shape, t.stride()).copy_(torch.randn(t.shape, generator=gen))
+        """Random values in a tensor of ``t``'s shape, strides, dtype and alignment."""
+        span = 1 + sum((n - 1) * st for n, st in zip(t.shape, t.stride(), strict=True))
+        lead = (t.data_ptr() % _ALIGN) // t.element_size()
+        base = torch.empty(span + _ALIGN // t.element_size(), dtype=t.dtype)
+        skip = (lead - (base.data_ptr() % _ALIGN) // t.element_size()) % (
+            _ALIGN // t.element_size()
+        )
+        view = base.as_strided(t.shape, t.stride(), skip)
+        return view.copy_(torch.randn(t.shape, generator=gen, dtype=t.dtype))
 
     exact = {"bmm": True, "strided": True}
     probes = []
@@ -177,7 +197,7 @@ def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
         for name in exact:
             if exact[name]:
                 _WAY_FUNCS[name](pa, pb, po, pbias)
-                exact[name] = torch.equal(po, ref)
+                exact[name] = _same_bits(po, ref)
         probes.append((pa, pb, po, pbias))
     seconds = {}
     for name in [n for n, ok in exact.items() if ok] + ["copy"]:

@@ -173,9 +173,10 @@ def pairwise_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     number (its U statistic over n m), in one comparison of all pairs: rliable's scipy call
     per bootstrap resample took half of a 20-seed report's time."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    greater = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
-    ties = (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
-    return np.array([float(np.mean(greater + 0.5 * ties))])
+    u = (x[:, None, :] > y[None, :, :]).sum(axis=(0, 1)) + 0.5 * (
+        x[:, None, :] == y[None, :, :]
+    ).sum(axis=(0, 1))  # the U statistic per task, as scipy's mannwhitneyu gives it
+    return np.array([float(np.mean(u / (len(x) * len(y))))])
 
 
 def improvement(a: np.ndarray, b: np.ndarray, boot: Bootstrap) -> Estimate:

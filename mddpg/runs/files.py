@@ -34,6 +34,7 @@ RESUMABLE = (
     "train.progress",
     "train.tensorboard",
     "train.checkpoint_every",
+    "train.figures",
     "eval",
     "resume",
     "robot",  # the robot's address and link settings may change between sessions

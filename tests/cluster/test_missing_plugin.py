@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -34,26 +36,39 @@ def test_other_errors_are_not_taken_for_a_missing_plugin() -> None:
     assert missing_plugin(RuntimeError("shapes do not match")) is None
     assert missing_plugin(ModuleNotFoundError("No module named 'foo'", name="foo")) is None
     assert missing_plugin(ImportError("cannot import name 'x'")) is None
+    # ray installed but another version: a missing submodule is not a missing plugin
+    assert (
+        missing_plugin(ModuleNotFoundError("No module named 'ray.util.x'", name="ray.util.x"))
+        is None
+    )
 
 
-def test_mddpg_train_without_the_submitit_plugin_is_one_line(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
-) -> None:
+def test_mddpg_train_without_the_submitit_plugin_is_one_line(tmp_path: Path) -> None:
     """Catches: ``hydra/launcher=submitit_slurm`` without the cluster extra ending in Hydra's
-    RuntimeError traceback. The plugin is hidden from Hydra's plugin registry."""
-    from hydra.core.plugins import Plugins
+    RuntimeError traceback. ``mddpg-train``'s main runs in a subprocess with the plugin removed
+    from Hydra's plugin registry (in this process Hydra's logging setup would outlive the test).
+    """
+    code = textwrap.dedent(
+        f"""
+        import sys
+        from hydra.core.plugins import Plugins
 
-    registry = Plugins.instance().class_name_to_class
-    for name in [n for n in registry if "submitit" in n]:
-        monkeypatch.delitem(registry, name)
-    monkeypatch.chdir(tmp_path)
-    argv = ["mddpg-train", "-m", "hydra/launcher=submitit_slurm", "train.episodes=1"]
-    monkeypatch.setattr(sys, "argv", [*argv, f"hydra.sweep.dir={tmp_path / 'sweep'}"])
-    from mddpg.train import main
+        registry = Plugins.instance().class_name_to_class
+        for name in [n for n in registry if "submitit" in n]:
+            del registry[name]
+        sys.argv = ["mddpg-train", "-m", "hydra/launcher=submitit_slurm", "train.episodes=1",
+                    "hydra.sweep.dir={tmp_path / "sweep"}"]
+        from mddpg.train import main
 
-    with pytest.raises(SystemExit) as exited:
         main()
-    message = str(exited.value.code)
-    assert message.startswith("error: hydra/launcher=submitit_slurm|submitit_local: its plugin")
-    assert "pip install 'mddpg[cluster]'" in message and "\n" not in message
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: hydra/launcher=submitit_slurm|submitit_local: its plugin"), last
+    assert "pip install 'mddpg[cluster]'" in last
     assert not list(tmp_path.glob("sweep/*/metrics.csv"))  # nothing ran

@@ -5,7 +5,7 @@ where ``ray start`` runs on every node), and the launcher's own instance (``addr
 with no instance around). Every Ray address stays on the loopback interface
 (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` makes Ray use 127.0.0.1 for this node), Ray sends no
 usage statistics, and its session files go to a temporary folder removed afterwards. Ray
-2.5x starts with token authentication on and ``ray start`` refuses to run without a token:
+2.61 starts with token authentication on and ``ray start`` refuses to run without a token:
 each test makes one in its temporary folder (``RAY_AUTH_TOKEN_PATH``, for the head and the
 sweep), so nothing is written to ``~/.ray``.
 """

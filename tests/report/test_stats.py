@@ -135,11 +135,11 @@ def test_pairwise_improvement_is_rliables_probability_of_improvement() -> None:
     from mddpg.report.stats import pairwise_improvement
 
     rng = np.random.default_rng(5)
-    for n, m, tasks in ((20, 20, 1), (7, 13, 1), (10, 6, 3)):
+    for n, m, tasks in ((20, 20, 1), (7, 13, 1), (10, 6, 3), (20, 20, 1), (9, 11, 2)):
         x = rng.integers(15, 20, (n, tasks)).astype(float)
         y = rng.integers(16, 21, (m, tasks)).astype(float)
         got = pairwise_improvement(x, y)
         assert got.shape == (1,)
-        assert got[0] == pytest.approx(probability_of_improvement(x, y), abs=1e-12)
+        assert got[0] == probability_of_improvement(x, y)  # the same float
     # hand-computed: x = [1, 2], y = [2]: pairs (1 < 2) and (2 == 2): 0 + 0.5 over 2 pairs
     assert pairwise_improvement(np.array([[1.0], [2.0]]), np.array([[2.0]]))[0] == 0.25

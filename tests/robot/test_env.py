@@ -159,4 +159,4 @@ def test_a_direct_policys_p_controller_row_runs_on_the_same_robot(make_robot, tm
     p_sim = p_controller_env(sim)
     assert type(p_sim) is PegInHoleEnv and p_sim.action_map.mode != "direct"
     assert p_sim.task is sim.task and p_sim.reward_fn is sim.reward_fn
-    assert type(p_sim.solver) is type(sim.solver)  # the mount solver kept
+    assert p_sim.solver.kind == sim.solver.kind == "numpy"  # the mount solver kept

@@ -2,7 +2,7 @@
 # against the same variants from scratch. Side a names the source run: put yours there, e.g.
 #   mddpg-train -m exp=transfer init_from=null,<run>/seed_0
 #   mddpg-report 'runs=[multirun/train/<time>]' claims=docs/results/transfer/claims_transfer.yaml
-# (the numbers in docs/results/transfer/ come from the source /work/runs/paper/7/seed_0: the
+# (the numbers in docs/results/transfer/ come from the source /work/runs/paper/12/seed_0: the
 # sim_fuzzy_feedback variant of exp=paper, seed 0).
 description: >-
   Transfer from a dual_peg policy (init_from) against training from scratch, per task variant
@@ -45,7 +45,7 @@ claims:
       than training from scratch.
     comparisons:
       - metric: to_90
-        a: {init_from: /work/runs/paper/7/seed_0}
+        a: {init_from: /work/runs/paper/12/seed_0}
         b: {init_from: null}
   - id: T2
     figure: future work
@@ -54,15 +54,15 @@ claims:
       ends at least as well (last-50 steps, test success) as from scratch.
     comparisons:
       - metric: speed_steps
-        a: {init_from: /work/runs/paper/7/seed_0}
+        a: {init_from: /work/runs/paper/12/seed_0}
         b: {init_from: null}
       - metric: final_steps
-        a: {init_from: /work/runs/paper/7/seed_0}
+        a: {init_from: /work/runs/paper/12/seed_0}
         b: {init_from: null}
         expect: not_worse
         margin: 0.5
       - metric: test_success
-        a: {init_from: /work/runs/paper/7/seed_0}
+        a: {init_from: /work/runs/paper/12/seed_0}
         b: {init_from: null}
         expect: not_worse
         margin: 0.02
