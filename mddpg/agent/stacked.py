@@ -22,12 +22,12 @@ statistics copied into the targets), with hand-written backward passes as
 
 Rounding: where a wide call would take another code path than the single agent's (a batched
 or strided product that BLAS computes with another kernel on this CPU, found by probing each
-product's shapes and strides once per process: :func:`_product_way`; a column-vectorised
-reduction whose tail falls elsewhere, the
-batch-norm backward's vector tail for widths that are not a multiple of 16, a loss reduced over
-more elements), the stacked update does what the single agent does per seed instead, so each
-seed's update is bit-identical to its single update (``tests/parallel/test_stacked.py`` asserts
-it, for several network shapes and both kernel sets).
+product's shapes, strides and alignment once per process: :func:`_product_way`; a
+column-vectorised reduction whose tail falls elsewhere, the batch-norm backward's vector tail
+for widths that are not a multiple of 16, a loss reduced over more elements), the stacked update
+does what the single agent does per seed instead, so each seed's update is bit-identical to its
+single update (``tests/parallel/test_stacked.py`` asserts it, for several network shapes and
+both kernel sets).
 
 Loading and export go through ordinary :meth:`DDPG.state_dict` dicts (:meth:`load_agents`,
 :meth:`state_dicts`, :meth:`export`), so each seed's checkpoint is an ordinary one.
@@ -134,7 +134,7 @@ def _by_copy(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> None:
 
 
 _WAY_FUNCS = {"bmm": _by_bmm, "strided": _by_strided, "copy": _by_copy}
-_WAYS: dict[tuple, str] = {}  # a call's shapes and strides -> a key of _WAY_FUNCS
+_WAYS: dict[tuple, str] = {}  # a call's operand layouts (_layout) -> a key of _WAY_FUNCS
 _PROBES = 3  # random draws a way must reproduce bit for bit
 _ALIGN = 64  # bytes: BLAS kernels may round differently for operands that start elsewhere
 _TIMINGS = 5  # calls timed per exact way (the fastest median wins)
@@ -163,10 +163,10 @@ def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
     process: every way of :data:`_WAY_FUNCS` runs on :data:`_PROBES` random draws in tensors
     of the same shapes, strides, dtype and alignment (and the same torch thread count) and is
     compared bit for bit with ``_by_copy`` (the single agent's operands and call); of the exact
-    ones, the fastest. BLAS may take another kernel
-    for a batched call, a wider leading dimension or an output stride (seen on an AVX2 CPU
-    for products with 6 columns; on an AVX-512 one only below ATen's size for BLAS in
-    ``bmm``), so this is measured, not assumed."""
+    ones, the fastest. BLAS may take another kernel for a batched call, a wider leading
+    dimension, an output stride or another alignment (seen on an AVX2 CPU for products with
+    1 or 6 columns; on an AVX-512 one only below ATen's size for BLAS in ``bmm``), so this is
+    measured, not assumed."""
     key = (
         *(_layout(t) for t in (a, b, out)), None if bias is None else _layout(bias),
         torch.get_num_threads(),
@@ -192,7 +192,7 @@ def _product_way(a: Tensor, b: Tensor, out: Tensor, bias: Tensor | None) -> str:
     for _ in range(_PROBES):
         pa, pb, po = like(a), like(b), like(out)
         pbias = None if bias is None else like(bias)
-        ref = torch.empty_strided(out.shape, out.stride())
+        ref = torch.empty_strided(out.shape, out.stride(), dtype=out.dtype)
         _by_copy(pa, pb, ref, pbias)
         for name in exact:
             if exact[name]:
