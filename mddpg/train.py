@@ -26,6 +26,7 @@ from mddpg.runs.files import (
     MetricsWriter,
     ResumeError,
     checkpoint_state,
+    draws_figures,
     load_checkpoint,
     restore,
     resumed_config,
@@ -116,7 +117,7 @@ def train(
     log.info(
         "trained %d episodes in %.1f s", schedule.episodes - start, time.perf_counter() - began
     )
-    figures = t.get("figures", "all") != "none"
+    figures = draws_figures(t)
     if figures:
         from mddpg.analysis.curves import load_metrics, plot_run
 

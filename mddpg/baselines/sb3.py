@@ -48,6 +48,7 @@ from mddpg.baselines.config import (
 from mddpg.baselines.env import EpisodeRecorder, training_env
 from mddpg.cli import hydra_app
 from mddpg.runs.compose import Parts, Tables
+from mddpg.runs.files import draws_figures
 from mddpg.runs.loop import METRIC_COLUMNS, MetricsSink
 
 log = logging.getLogger("mddpg.train")
@@ -241,7 +242,7 @@ def final_evaluation(
     def trained(obs: np.ndarray) -> np.ndarray:
         return model.predict(norm(obs), deterministic=True)[0]
 
-    figure = cfg["train"].get("figures", "all") != "none"
+    figure = draws_figures(cfg["train"])
     return evaluation.final_evaluation(parts, cfg, out_dir, policy=(name, trained), figure=figure)
 
 
@@ -272,7 +273,7 @@ def train_sb3(
         metrics.close()
     log.info("trained %d episodes of %s in %.1f s", t.episodes, sb3.algo, done.seconds)
     done.model.save(out_dir / MODEL_FILE)
-    if cfg["train"].get("figures", "all") != "none":
+    if draws_figures(cfg["train"]):
         from mddpg.analysis.curves import load_metrics, plot_run
 
         plot_run(

@@ -41,6 +41,14 @@ RESUMABLE = (
 )
 
 
+def draws_figures(train: Mapping[str, Any], index: int = 0) -> bool:
+    """Whether a run folder gets its PNGs under ``train.figures``: ``all`` every one, ``first``
+    the first seed's of a parallel run (``index`` 0; a single run is its own first), ``none``
+    none (the CSVs are always written)."""
+    figures = train.get("figures", "all")
+    return figures == "all" or (figures == "first" and index == 0)
+
+
 class ResumeError(ConfigError):
     """A run cannot be resumed as asked (names the run folder and what is wrong)."""
 

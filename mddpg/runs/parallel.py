@@ -40,6 +40,7 @@ from mddpg.runs.files import (
     ResumeError,
     atomic_write_text,
     checkpoint_state,
+    draws_figures,
     load_checkpoint,
     restore,
     save_checkpoint,
@@ -243,7 +244,7 @@ def train_parallel(
     summaries = []
     p_cache: dict = {}  # the seeds share task, controller and reward: one P controller run
     for k, folder in enumerate(folders):
-        figures = t.get("figures", "all") == "all" or (t.get("figures") == "first" and k == 0)
+        figures = draws_figures(t, k)
         if figures:
             plot_run(
                 load_metrics(folder / METRICS),

@@ -144,3 +144,11 @@ def test_resume_takes_the_resumable_keys_given_again() -> None:
 def test_resume_refuses_other_keys() -> None:
     with pytest.raises(ResumeError, match=r"resume: agent.tau: cannot change"):
         resumed_config(SAVED, CURRENT, ["resume", "agent.tau"])
+
+
+def test_draws_figures_follows_train_figures() -> None:
+    from mddpg.runs.files import draws_figures
+
+    assert draws_figures({}) and draws_figures({"figures": "all"}, 3)
+    assert draws_figures({"figures": "first"}) and not draws_figures({"figures": "first"}, 1)
+    assert not draws_figures({"figures": "none"}) and not draws_figures({"figures": "none"}, 0)
