@@ -163,6 +163,12 @@ class TrainAppSchema(Schema):
                 f"found '{self.init_from}' with resume; allowed: one of them (a resumed run "
                 "continues from its own checkpoint)",
             )
+        if self.seeds != 1 and self.train.parallel_seeds != self.seeds:
+            raise Invalid(
+                "seeds",
+                f"found {self.seeds} with train.parallel_seeds {self.train.parallel_seeds}; "
+                "allowed: one of them (train.parallel_seeds follows seeds: set seeds=N alone)",
+            )
         return self
 
 

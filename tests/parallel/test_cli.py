@@ -6,6 +6,8 @@ import csv
 import subprocess
 import sys
 
+import pytest
+
 TINY = ["train.updates_every=2", "train.updates=2", "train.warmup=16", "agent.batch_size=16",
         "eval.episodes=1", "train.progress=false", "train.tensorboard=false"]  # fmt: skip
 
@@ -36,3 +38,16 @@ def test_lockstep_refuses_the_robot_and_async_before_anything_runs():
     assert done.returncode == 1
     assert "train.parallel_seeds: found 2 with env.kind 'robot'" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_seeds_and_a_different_parallel_count_are_refused():
+    """``seeds=3 train.parallel_seeds=2`` would train two seeds of the three asked for."""
+    from mddpg.config import compose_plain
+    from mddpg.runs.compose import check_config
+    from mddpg.schema import ConfigError
+
+    for given in (["seeds=3", "train.parallel_seeds=2"], ["seeds=20", "train.parallel_seeds=10"]):
+        with pytest.raises(ConfigError, match=r"seeds: found \d+ with train.parallel_seeds \d+"):
+            check_config(compose_plain("train", given), {"app": "conf/train.yaml"})
+    for fine in (["seeds=3"], ["train.parallel_seeds=4"], ["seeds=2", "train.parallel_seeds=2"]):
+        check_config(compose_plain("train", fine), {"app": "conf/train.yaml"})
