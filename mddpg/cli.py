@@ -155,6 +155,16 @@ def missing_plugin(exc: BaseException) -> str | None:
     return None
 
 
+def unwritable(exc: OSError) -> str:
+    """One line for a file-system error on a path (an output folder that cannot be made, a
+    full disk, no permission): the path, the reason and what is allowed."""
+    return (
+        f"{exc.filename}: {exc.strerror or exc}; allowed: a path this user can read, or create "
+        "and write (outputs: hydra.run.dir, hydra.sweep.dir, out= of mddpg-report), on a disk "
+        "with room"
+    )
+
+
 def hydra_app(
     config_name: str, schema: Any = None
 ) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
@@ -200,6 +210,10 @@ def hydra_app(
                 raise SystemExit(f"error: {exc}") from None
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+            except OSError as exc:
+                if exc.filename is None:
+                    raise  # not a path of the user's: keep its traceback
+                raise SystemExit(f"error: {unwritable(exc)}") from None
             except (RuntimeError, ImportError) as exc:
                 line = missing_plugin(exc)
                 if line is None:

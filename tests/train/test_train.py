@@ -212,6 +212,24 @@ def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message
     assert not (tmp_path / "run" / "metrics.csv").exists()
 
 
+@pytest.mark.parametrize(
+    ("module", "args"),
+    [("mddpg.train", ["hydra.run.dir={bad}"]), ("mddpg.report.app", ["runs=[{tmp}]", "out={bad}"])],
+)
+def test_an_output_folder_that_cannot_be_made_is_one_line(
+    tmp_path: Path, module: str, args: list[str]
+) -> None:
+    """An output folder under a file (as under a read-only or missing mount): the path and the
+    reason in one line, no traceback."""
+    (tmp_path / "a_file").write_text("")
+    bad = tmp_path / "a_file" / "run"
+    result = run_cli([a.format(bad=bad, tmp=tmp_path) for a in args], tmp_path, module)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert f"{bad}: Not a directory; allowed: a path this user can read" in result.stderr
+
+
 def test_episode_seeds_do_not_depend_on_the_split() -> None:
     seeds = [episode_seed(0, e) for e in range(100)]
     assert len(set(seeds)) == 100
