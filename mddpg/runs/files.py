@@ -220,6 +220,14 @@ def run_folder(value: Any, source: str, key: str) -> Path:
     if not value:
         raise ResumeError(source, key, "missing; give the run folder, e.g. outputs/train/<time>")
     folder = Path(str(value))
+    if not (folder / CHECKPOINT).is_file() and (folder / "parallel.yaml").is_file():
+        seeds = sorted(p.name for p in folder.glob("seed_*") if (p / CHECKPOINT).is_file())
+        raise ResumeError(
+            source,
+            key,
+            f"found '{value}', a parallel run (one run folder per seed); allowed: one of its "
+            f"seed folders, e.g. {folder / (seeds[0] if seeds else 'seed_0')}",
+        )
     if not (folder / CHECKPOINT).is_file():
         raise ResumeError(
             source,

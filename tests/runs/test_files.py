@@ -14,6 +14,7 @@ from mddpg.runs.files import (
     load_checkpoint,
     prepare_resumed_metrics,
     resumed_config,
+    run_folder,
     save_checkpoint,
 )
 from mddpg.schema import ConfigError
@@ -152,3 +153,15 @@ def test_draws_figures_follows_train_figures() -> None:
     assert draws_figures({}) and draws_figures({"figures": "all"}, 3)
     assert draws_figures({"figures": "first"}) and not draws_figures({"figures": "first"}, 1)
     assert not draws_figures({"figures": "none"}) and not draws_figures({"figures": "none"}, 0)
+
+
+def test_run_folder_points_from_a_parallel_run_to_its_seeds(tmp_path: Path) -> None:
+    """A parallel run's top folder has no checkpoint of its own: the error names a seed's."""
+    (tmp_path / "parallel.yaml").write_text("seeds: [4, 5]\n")
+    for seed in (4, 5):
+        (tmp_path / f"seed_{seed}").mkdir()
+        (tmp_path / f"seed_{seed}" / "checkpoint.pt").write_bytes(b"")
+    with pytest.raises(ConfigError, match=r"a parallel run .*allowed: one of its seed folders, "
+                                          r"e.g. .*seed_4$"):  # fmt: skip
+        run_folder(str(tmp_path), "conf/eval.yaml", "run")
+    assert run_folder(str(tmp_path / "seed_5"), "conf/eval.yaml", "run") == tmp_path / "seed_5"
