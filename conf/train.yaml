@@ -63,7 +63,8 @@ train:
   figures: all               # PNGs of the run folder (curves.png, eval_*_forces.png): all |
                              # first (parallel seeds: the first seed's folder only; exp=fig*,
                              # paper, transfer: each PNG costs ~1 s, the CSVs are all written) |
-                             # none. Draw them later: mddpg-plot-curves, mddpg-eval
+                             # none. Draw them later: mddpg-plot-curves, mddpg-eval. A folder
+                             # that holds curves.png already gets its PNGs redrawn (never stale)
 
 eval:
   episodes: 50               # the paper's test runs

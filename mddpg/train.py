@@ -117,7 +117,7 @@ def train(
     log.info(
         "trained %d episodes in %.1f s", schedule.episodes - start, time.perf_counter() - began
     )
-    figures = draws_figures(t)
+    figures = draws_figures(t, folder=out_dir)
     if figures:
         from mddpg.analysis.curves import load_metrics, plot_run
 

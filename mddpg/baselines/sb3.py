@@ -242,7 +242,7 @@ def final_evaluation(
     def trained(obs: np.ndarray) -> np.ndarray:
         return model.predict(norm(obs), deterministic=True)[0]
 
-    figure = draws_figures(cfg["train"])
+    figure = draws_figures(cfg["train"], folder=out_dir)
     return evaluation.final_evaluation(parts, cfg, out_dir, policy=(name, trained), figure=figure)
 
 
@@ -273,7 +273,7 @@ def train_sb3(
         metrics.close()
     log.info("trained %d episodes of %s in %.1f s", t.episodes, sb3.algo, done.seconds)
     done.model.save(out_dir / MODEL_FILE)
-    if draws_figures(cfg["train"]):
+    if draws_figures(cfg["train"], folder=out_dir):
         from mddpg.analysis.curves import load_metrics, plot_run
 
         plot_run(

@@ -41,12 +41,16 @@ RESUMABLE = (
 )
 
 
-def draws_figures(train: Mapping[str, Any], index: int = 0) -> bool:
+def draws_figures(train: Mapping[str, Any], index: int = 0, folder: Path | None = None) -> bool:
     """Whether a run folder gets its PNGs under ``train.figures``: ``all`` every one, ``first``
     the first seed's of a parallel run (``index`` 0; a single run is its own first), ``none``
-    none (the CSVs are always written)."""
+    none (the CSVs are always written). A ``folder`` that already holds ``curves.png`` (drawn
+    by an earlier run or resume with other settings) always gets them again, so no PNG in a
+    run folder is older than its CSVs."""
     figures = train.get("figures", "all")
-    return figures == "all" or (figures == "first" and index == 0)
+    if figures == "all" or (figures == "first" and index == 0):
+        return True
+    return folder is not None and (Path(folder) / "curves.png").is_file()
 
 
 class ResumeError(ConfigError):

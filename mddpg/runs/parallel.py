@@ -244,7 +244,7 @@ def train_parallel(
     summaries = []
     p_cache: dict = {}  # the seeds share task, controller and reward: one P controller run
     for k, folder in enumerate(folders):
-        figures = draws_figures(t, k)
+        figures = draws_figures(t, k, folder)
         if figures:
             plot_run(
                 load_metrics(folder / METRICS),

@@ -97,6 +97,22 @@ def test_figures_first_draws_only_the_first_seeds_pngs(tmp_path: Path) -> None:
         assert (second / name).read_text() == (tmp_path / "single" / name).read_text(), name
 
 
+def test_a_seed_folder_with_figures_keeps_them_current(tmp_path: Path) -> None:
+    """Catches: a seed folder whose PNGs an earlier draw left (a resume alone, or a run with
+    ``train.figures=all``) keeping them stale when the whole run resumes under ``first``."""
+    cfg = composed([*RUN, "train.figures=first"])
+    out = tmp_path / "par"
+    train_parallel(cfg, out)
+    second = seed_folder(out, 4)
+    assert not (second / "curves.png").exists()
+    (second / "curves.png").write_bytes(b"stale")
+    cfg, states = load_parallel(out)
+    cfg["train"]["episodes"] = 6
+    train_parallel(cfg, out, resume_states=states)
+    assert (second / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (second / "eval_forces.png").is_file()
+
+
 def test_parallel_run_resumes_as_a_whole_and_seed_folders_alone(
     tmp_path: Path, no_figures: None
 ) -> None:

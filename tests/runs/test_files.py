@@ -155,6 +155,15 @@ def test_draws_figures_follows_train_figures() -> None:
     assert not draws_figures({"figures": "none"}) and not draws_figures({"figures": "none"}, 0)
 
 
+def test_draws_figures_redraws_a_folder_that_has_them(tmp_path: Path) -> None:
+    from mddpg.runs.files import draws_figures
+
+    assert not draws_figures({"figures": "first"}, 1, tmp_path)
+    (tmp_path / "curves.png").write_bytes(b"")
+    assert draws_figures({"figures": "first"}, 1, tmp_path)
+    assert draws_figures({"figures": "none"}, 0, tmp_path)
+
+
 def test_run_folder_points_from_a_parallel_run_to_its_seeds(tmp_path: Path) -> None:
     """A parallel run's top folder has no checkpoint of its own: the error names a seed's."""
     (tmp_path / "parallel.yaml").write_text("seeds: [4, 5]\n")
