@@ -58,9 +58,6 @@ train:
   tensorboard: true          # TensorBoard logs when tensorboard is installed
   threads: 1                 # torch threads (small networks: 1 is fastest)
   parallel_seeds: ${seeds}   # seeds trained in lockstep in this process (batched env and nets)
-  update_threads: 1          # lockstep seeds: their update rounds as this many groups in as many
-                             # threads (2 on a 2-core machine with nothing else running: no
-                             # number changes; keep 1 under a multirun's parallel jobs)
   async_updates: false       # updates in a learner thread beside the collection (the robot:
                              # a round overlaps the next episode; mddpg/runs/async_loop.py)
   figures: all               # PNGs of the run folder (curves.png, eval_*_forces.png): all |

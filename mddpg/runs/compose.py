@@ -77,7 +77,6 @@ class TrainSchema(Schema):
     tensorboard: Bool
     threads: Int = Field(ge=1)
     parallel_seeds: Int = Field(ge=1, le=256)
-    update_threads: Int = Field(default=1, ge=1, le=64)
     async_updates: Bool = False
     figures: Literal["all", "first", "none"] = "all"
 

@@ -35,7 +35,6 @@ RESUMABLE = (
     "train.tensorboard",
     "train.checkpoint_every",
     "train.figures",
-    "train.update_threads",  # how lockstep seeds' updates share the cores: no number changes
     "eval",
     "resume",
     "robot",  # the robot's address and link settings may change between sessions

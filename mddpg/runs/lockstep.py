@@ -22,8 +22,7 @@ seeds ``seed .. seed+S-1``); :class:`Lockstep` adds what runs them together:
   fold, d_p of Eq. 18 batched, the sigma rules per seed);
 * learning: each seed's transitions go into its own replay (added at the end of the episode, as
   one batch: nothing samples the replay during an episode) and the update rounds of all seeds
-  are one :class:`~mddpg.agent.stacked.StackedDDPG` call per update (or, with
-  ``update_threads`` T > 1, T such calls at once in T threads, one per group of seeds).
+  are one :class:`~mddpg.agent.stacked.StackedDDPG` call per update.
 
 Per seed this is :func:`mddpg.runs.loop.train_loop` with the same random streams and the same
 arithmetic, so a seed's episodes, metrics, replay, explorer state and weights equal its single
@@ -38,7 +37,6 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Protocol
 
 import numpy as np
@@ -249,33 +247,18 @@ class Lockstep:
         parts: one :class:`Parts` per seed, built from the same config (seed ``seeds[k]``).
         seeds: the seeds (their episode seeds are :func:`~mddpg.runs.loop.episode_seed`).
         group: the environments; default :func:`env_group` of the parts' envs.
-        update_threads: T: the seeds' agents as T stacked groups of consecutive seeds (sizes
-            differing by at most one), whose update rounds run in T threads at once (torch
-            releases the GIL inside its operations, so T cores work; ``train.update_threads``).
-            Each seed's arithmetic is the same in any group (:mod:`mddpg.agent.stacked`
-            chooses each product's way by its own shapes), so T changes no number.
     """
 
     def __init__(
-        self,
-        parts: Sequence[Parts],
-        seeds: Sequence[int],
-        group: EnvGroup | None = None,
-        update_threads: int = 1,
+        self, parts: Sequence[Parts], seeds: Sequence[int], group: EnvGroup | None = None
     ) -> None:
         if len(parts) != len(seeds) or not parts:
             raise ValueError(f"{len(parts)} parts for {len(seeds)} seeds")
-        if update_threads < 1:
-            raise ValueError(f"update_threads must be >= 1, got {update_threads}")
         self.parts, self.seeds, self.n = list(parts), [int(s) for s in seeds], len(parts)
         self.group = group if group is not None else env_group([p.env for p in self.parts])
         self.explorers = [p.explorer for p in self.parts]
         self.agents = [p.agent for p in self.parts]
-        split = np.array_split(np.arange(self.n), min(int(update_threads), self.n))
-        self.update_groups = [
-            (rows.tolist(), StackedDDPG.from_agents([self.agents[k] for k in rows]))
-            for rows in split
-        ]
+        self.stacked = StackedDDPG.from_agents(self.agents)
         self.params = ParamNoiseStack(self.explorers) if self.explorers[0].perturbed else None
         if self.params is None:
             policies = [e.acting_policy() for e in self.explorers]
@@ -297,8 +280,7 @@ class Lockstep:
     def export(self) -> None:
         """The stacked agents' full state into the seeds' DDPG objects, the perturbed actors
         into the explorers (before checkpoints)."""
-        for rows, stacked in self.update_groups:
-            stacked.export([self.agents[k] for k in rows])
+        self.stacked.export(self.agents)
         if self.params is not None:
             self.params.write_back()
 
@@ -445,27 +427,13 @@ class Lockstep:
             np.zeros(batch, np.float32),
         )
         history = np.zeros((updates, n, 3))
-
-        def run(rows: list[int], stacked: StackedDDPG) -> None:
-            """The round of one group: its seeds' batches and stacked updates."""
-            mask = ready[rows]
-            if not mask.any():
-                return
-            parts = [self.parts[k] for k in rows]
-            for u in range(updates):
-                batches = [
-                    p.replay.sample(batch, p.sample_rng) if ok else blank
-                    for p, ok in zip(parts, mask, strict=True)
-                ]
-                history[u, rows] = stacked.update(StackedBatch.from_batches(batches), mask)
-            stacked.export_actors([p.agent for p in parts])
-
-        if len(self.update_groups) == 1:
-            run(*self.update_groups[0])
-        else:
-            with ThreadPoolExecutor(len(self.update_groups), "mddpg-update") as pool:
-                for done in [pool.submit(run, *g) for g in self.update_groups]:
-                    done.result()  # re-raises a group's error here
+        for u in range(updates):
+            batches = [
+                p.replay.sample(batch, p.sample_rng) if ready[k] else blank
+                for k, p in enumerate(self.parts)
+            ]
+            history[u] = self.stacked.update(StackedBatch.from_batches(batches), ready)
+        self.stacked.export_actors(self.agents)
         out: list[tuple[int, dict[str, float]]] = []
         for k in range(n):
             if not ready[k]:

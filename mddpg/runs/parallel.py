@@ -208,7 +208,7 @@ def train_parallel(
         )
         for k, f in enumerate(folders)
     ]
-    ls = Lockstep(parts, seeds, update_threads=int(t.get("update_threads", 1)))
+    ls = Lockstep(parts, seeds)
     bar = tqdm(
         total=schedule.episodes,
         initial=min(starts),

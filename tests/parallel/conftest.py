@@ -55,11 +55,11 @@ def single_runs(cfg: dict, seeds: list[int], episodes: int) -> tuple[list[Parts]
 
 
 def lockstep_runs(
-    cfg: dict, seeds: list[int], episodes: int, update_threads: int = 1
+    cfg: dict, seeds: list[int], episodes: int
 ) -> tuple[Lockstep, list[Parts], list[list]]:
-    """The same seeds in lockstep (their updates in ``update_threads`` groups)."""
+    """The same seeds in lockstep."""
     parts = [build(seed_config(cfg, s)) for s in seeds]
-    ls = Lockstep(parts, seeds, update_threads=update_threads)
+    ls = Lockstep(parts, seeds)
     sinks = [ListSink() for _ in seeds]
     lockstep_train_loop(
         ls, schedule(cfg, episodes, seeds[0]), sinks, [0] * len(seeds), [0.0] * len(seeds)

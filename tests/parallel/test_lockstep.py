@@ -90,29 +90,6 @@ def test_seeds_that_start_updating_at_different_rounds() -> None:
         assert_nested_equal(single[k].agent.state_dict(), lock[k].agent.state_dict())
 
 
-@pytest.mark.parametrize(
-    ("overrides", "seeds"),
-    [([], [0, 1, 2]), (["train.updates_every=1", "train.updates=2", "train.warmup=61"], [0, 2])],
-    ids=["three seeds in groups of 2 and 1", "one group not ready while the other updates"],
-)
-def test_update_threads_change_no_number(overrides: list[str], seeds: list[int]) -> None:
-    """``update_threads=2``: the seeds' updates in two stacked groups in two threads equal
-    each seed's single run bit for bit (rows, Adam states, weights), also when the replay of
-    one group's only seed is not ready yet (that group skips the round)."""
-    cfg = composed(overrides)
-    episodes = 7 if not overrides else 5
-    single, single_rows = single_runs(cfg, seeds, episodes)
-    ls, lock, lock_rows = lockstep_runs(cfg, seeds, episodes, update_threads=2)
-    assert (
-        [rows for rows, _ in ls.update_groups] == [[0, 1], [2]] if len(seeds) == 3 else [[0], [1]]
-    )
-    assert sum(r["updates"] for r in lock_rows[0]) > 0
-    for k, s in enumerate(seeds):
-        assert_rows_equal(single_rows[k], lock_rows[k], f"seed {s}")
-        b = checkpoint_state(lock[k], episodes, cfg, 0.0)
-        assert_nested_equal(checkpoint_state(single[k], episodes, cfg, 0.0), b, f"seed {s}")
-
-
 def test_seeds_resumed_at_different_episodes_catch_up() -> None:
     """Seed 1 starts 2 episodes ahead (its folder resumed alone): episodes 0-1 run seed 0
     only, then both; each equals its single run."""
