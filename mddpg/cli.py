@@ -3,7 +3,9 @@
 ``@hydra_app("train")`` wraps a task function like ``@hydra.main`` and turns every mistake a user
 can make (a wrong group option, an unknown key, an override that does not parse, a YAML error, a
 :class:`mddpg.schema.ConfigError` raised by the project's own checks) into one line on stderr
-and exit code 1. Anything else is a bug and keeps its traceback.
+and exit code 1, and so is a file-system error on a path outside the package (an output folder
+that cannot be made, a file without permission: :func:`user_path_error`). Anything else is a bug
+and keeps its traceback (``MDDPG_TRACEBACK=1`` keeps it for those path errors too).
 """
 
 from __future__ import annotations
@@ -155,13 +157,22 @@ def missing_plugin(exc: BaseException) -> str | None:
     return None
 
 
-def unwritable(exc: OSError) -> str:
-    """One line for a file-system error on a path (an output folder that cannot be made, a
-    full disk, no permission): the path, the reason and what is allowed."""
+def user_path_error(exc: OSError) -> str | None:
+    """One line for a file-system error on a user's path (an output folder that cannot be made,
+    a file without permission): the path(s), the reason and what is allowed. None, to keep the
+    traceback, for an error without a path, on a path inside the installed package (a bug or a
+    broken install), or with ``MDDPG_TRACEBACK=1``."""
+    from pathlib import Path
+
+    if exc.filename is None or os.environ.get("MDDPG_TRACEBACK") == "1":
+        return None
+    package = Path(__file__).resolve().parent
+    paths = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 is not None else [])
+    if any(Path(p).resolve().is_relative_to(package) for p in paths):
+        return None
     return (
-        f"{exc.filename}: {exc.strerror or exc}; allowed: a path this user can read, or create "
-        "and write (outputs: hydra.run.dir, hydra.sweep.dir, out= of mddpg-report), on a disk "
-        "with room"
+        f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: a path this user can read, or "
+        "create and write (outputs: hydra.run.dir, hydra.sweep.dir, out= of mddpg-report)"
     )
 
 
@@ -211,9 +222,10 @@ def hydra_app(
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
             except OSError as exc:
-                if exc.filename is None:
+                line = user_path_error(exc)
+                if line is None:
                     raise  # not a path of the user's: keep its traceback
-                raise SystemExit(f"error: {unwritable(exc)}") from None
+                raise SystemExit(f"error: {line}") from None
             except (RuntimeError, ImportError) as exc:
                 line = missing_plugin(exc)
                 if line is None:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from mddpg.cli import hydra_app
-from mddpg.runs.compose import Tables, TrainAppSchema, build, check_config
+from mddpg.runs.compose import Tables, TrainAppSchema, build, check_config, check_seed_count
 from mddpg.runs.files import (
     CHECKPOINT,
     METRICS,
@@ -217,6 +217,8 @@ def main(cfg: Any) -> dict[str, Any] | None:
         sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
         out_dir = run_dir
     tables = check_config(plain, sources)  # every check before anything is printed or built
+    if resume_state is None:
+        check_seed_count(plain, sources["app"])
     from mddpg.runs.transfer import check_transfer, transfer_note
 
     check_transfer(plain, sources["app"])

@@ -33,6 +33,7 @@ __all__ = [
     "build",
     "check_config",
     "check_parallel",
+    "check_seed_count",
     "sync_acting_actor",
     "make_action_map",
 ]
@@ -163,12 +164,6 @@ class TrainAppSchema(Schema):
                 f"found '{self.init_from}' with resume; allowed: one of them (a resumed run "
                 "continues from its own checkpoint)",
             )
-        if self.seeds != 1 and self.train.parallel_seeds != self.seeds:
-            raise Invalid(
-                "seeds",
-                f"found {self.seeds} with train.parallel_seeds {self.train.parallel_seeds}; "
-                "allowed: one of them (train.parallel_seeds follows seeds: set seeds=N alone)",
-            )
         return self
 
 
@@ -248,6 +243,21 @@ class ParallelConfigError(ConfigError):
     """``train.parallel_seeds`` > 1 with a setting that cannot run seeds in lockstep."""
 
 
+def check_seed_count(cfg: Mapping[str, Any], source: str = "train config") -> None:
+    """A new run's ``seeds=N`` with another ``train.parallel_seeds`` (which would train that
+    many seeds, not N) is one :class:`ConfigError`. Only for new runs: a saved config of an
+    earlier version may hold both (its run trained ``train.parallel_seeds`` seeds) and stays
+    loadable for resumes and evaluations."""
+    seeds, n = int(cfg.get("seeds", 1)), int(cfg["train"].get("parallel_seeds", 1))
+    if seeds != 1 and n != seeds:
+        raise ConfigError(
+            source,
+            "seeds",
+            f"found {seeds} with train.parallel_seeds {n}; allowed: one count, seeds=N alone "
+            "(train.parallel_seeds follows it)",
+        )
+
+
 def check_parallel(cfg: Mapping[str, Any], source: str = "train config") -> None:
     """Refuse, as one :class:`ParallelConfigError` line, what lockstep seeds cannot do: a real
     robot (``env.kind`` other than ``sim``: one robot, one seed at a time) and
@@ -260,14 +270,14 @@ def check_parallel(cfg: Mapping[str, Any], source: str = "train config") -> None
         raise ParallelConfigError(
             source,
             "train.parallel_seeds",
-            f"found {n} with env.kind '{kind}'; allowed: 1 on a robot (it runs one episode at "
-            "a time; sweep the seeds instead), or env.kind sim",
+            f"found {n} with env.kind '{kind}'; allowed: 1 on a robot (seeds=1: it runs one "
+            "episode at a time; sweep the seeds instead), or env.kind sim",
         )
     if cfg["train"].get("async_updates"):
         raise ParallelConfigError(
             source,
             "train.parallel_seeds",
-            f"found {n} with train.async_updates true; allowed: 1 with async_updates, or "
+            f"found {n} with train.async_updates true; allowed: 1 with async_updates (seeds=1), or "
             "async_updates false (lockstep seeds update all agents in one call)",
         )
 

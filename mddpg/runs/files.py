@@ -225,12 +225,19 @@ def run_folder(value: Any, source: str, key: str) -> Path:
         raise ResumeError(source, key, "missing; give the run folder, e.g. outputs/train/<time>")
     folder = Path(str(value))
     if not (folder / CHECKPOINT).is_file() and (folder / "parallel.yaml").is_file():
-        seeds = sorted(p.name for p in folder.glob("seed_*") if (p / CHECKPOINT).is_file())
+        import yaml
+
+        try:
+            names = [
+                str(n) for n in yaml.safe_load((folder / "parallel.yaml").read_text())["folders"]
+            ]
+        except (yaml.YAMLError, OSError, KeyError, TypeError):
+            names = sorted(p.name for p in folder.glob("seed_*"))
         raise ResumeError(
             source,
             key,
             f"found '{value}', a parallel run (one run folder per seed); allowed: one of its "
-            f"seed folders, e.g. {folder / (seeds[0] if seeds else 'seed_0')}",
+            f"seed folders, e.g. {folder / (names[0] if names else 'seed_0')}",
         )
     if not (folder / CHECKPOINT).is_file():
         raise ResumeError(

@@ -41,13 +41,22 @@ def test_lockstep_refuses_the_robot_and_async_before_anything_runs():
 
 
 def test_seeds_and_a_different_parallel_count_are_refused():
-    """``seeds=3 train.parallel_seeds=2`` would train two seeds of the three asked for."""
+    """``seeds=3 train.parallel_seeds=2`` would train two seeds of the three asked for: refused
+    for a new run, from the command line too; a saved config holding both (a run of an earlier
+    version) still checks, so it can be resumed and evaluated."""
     from mddpg.config import compose_plain
-    from mddpg.runs.compose import check_config
+    from mddpg.runs.compose import check_config, check_seed_count
     from mddpg.schema import ConfigError
 
-    for given in (["seeds=3", "train.parallel_seeds=2"], ["seeds=20", "train.parallel_seeds=10"]):
+    for given in (["seeds=3", "train.parallel_seeds=2"], ["seeds=20", "train.parallel_seeds=1"]):
+        cfg = compose_plain("train", given)
         with pytest.raises(ConfigError, match=r"seeds: found \d+ with train.parallel_seeds \d+"):
-            check_config(compose_plain("train", given), {"app": "conf/train.yaml"})
+            check_seed_count(cfg, "conf/train.yaml")
+        check_config(cfg, {"app": "conf/train.yaml"})  # a saved config: loadable
     for fine in (["seeds=3"], ["train.parallel_seeds=4"], ["seeds=2", "train.parallel_seeds=2"]):
-        check_config(compose_plain("train", fine), {"app": "conf/train.yaml"})
+        check_seed_count(compose_plain("train", fine), "conf/train.yaml")
+    cmd = [sys.executable, "-m", "mddpg.train", "seeds=3", "train.parallel_seeds=2"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1
+    assert "seeds: found 3 with train.parallel_seeds 2; allowed: one count" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1

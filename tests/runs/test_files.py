@@ -165,12 +165,13 @@ def test_draws_figures_redraws_a_folder_that_has_them(tmp_path: Path) -> None:
 
 
 def test_run_folder_points_from_a_parallel_run_to_its_seeds(tmp_path: Path) -> None:
-    """A parallel run's top folder has no checkpoint of its own: the error names a seed's."""
-    (tmp_path / "parallel.yaml").write_text("seeds: [4, 5]\n")
-    for seed in (4, 5):
+    """A parallel run's top folder has no checkpoint of its own: the error names its first
+    seed's folder (parallel.yaml's order: seed_9 before seed_10)."""
+    (tmp_path / "parallel.yaml").write_text("seeds: [9, 10]\nfolders: [seed_9, seed_10]\n")
+    for seed in (9, 10):
         (tmp_path / f"seed_{seed}").mkdir()
         (tmp_path / f"seed_{seed}" / "checkpoint.pt").write_bytes(b"")
     with pytest.raises(ConfigError, match=r"a parallel run .*allowed: one of its seed folders, "
-                                          r"e.g. .*seed_4$"):  # fmt: skip
+                                          r"e.g. .*seed_9$"):  # fmt: skip
         run_folder(str(tmp_path), "conf/eval.yaml", "run")
-    assert run_folder(str(tmp_path / "seed_5"), "conf/eval.yaml", "run") == tmp_path / "seed_5"
+    assert run_folder(str(tmp_path / "seed_10"), "conf/eval.yaml", "run") == tmp_path / "seed_10"

@@ -230,6 +230,26 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(
     assert f"{bad}: Not a directory; allowed: a path this user can read" in result.stderr
 
 
+def test_path_errors_inside_the_package_or_asked_for_keep_their_traceback(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+
+    import mddpg
+    from mddpg.cli import user_path_error
+
+    outside = OSError(
+        errno.EACCES, "Permission denied", str(tmp_path / "x"), None, str(tmp_path / "y")
+    )
+    line = user_path_error(outside)
+    assert line is not None and line.startswith(f"{tmp_path / 'x'} -> {tmp_path / 'y'}: Permission")
+    shipped = Path(mddpg.__file__).parent / "no_such_table.yaml"
+    assert user_path_error(FileNotFoundError(errno.ENOENT, "No such file", str(shipped))) is None
+    assert user_path_error(OSError(errno.ENOSPC, "No space left on device")) is None
+    monkeypatch.setenv("MDDPG_TRACEBACK", "1")
+    assert user_path_error(outside) is None
+
+
 def test_episode_seeds_do_not_depend_on_the_split() -> None:
     seeds = [episode_seed(0, e) for e in range(100)]
     assert len(set(seeds)) == 100
