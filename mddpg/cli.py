@@ -82,6 +82,14 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
         return None
     key = str(full_key)
     if "not in struct" in str(cause) or "Could not override" in str(exc):
+        top = key.split(".", 1)[0]
+        if top in _KEYS_OF_GROUPS:
+            choice, file = _KEYS_OF_GROUPS[top]
+            return (
+                f"{top}.*: in the composed config only with {choice} ({file}); "
+                f"allowed: add {choice} to the command line (also with resume=/run= of such a "
+                "run)"
+            )
         allowed = _schema_keys(schema, key)
         if allowed:
             last = key.rsplit(".", 1)[-1]
@@ -100,6 +108,10 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
             "keeps the file's shape: edit a copy of the file for another shape)"
         )
     return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
+
+
+# top-level keys that a group option brings into the composed config -> (the choice, its file)
+_KEYS_OF_GROUPS = {"robot": ("env=robot", "conf/env/robot.yaml")}
 
 
 def _chooses(arg: str, group: str, name: str) -> bool:

@@ -23,7 +23,7 @@ from mddpg.runs.evaluation import (  # noqa: F401  (re-exported for users of mdd
     write_results,
     zero_policy,
 )
-from mddpg.schema import Int, Num, Schema, validate
+from mddpg.schema import Int, Num, Schema, Seed, validate
 
 
 class EvalAppSchema(Schema):
@@ -32,7 +32,7 @@ class EvalAppSchema(Schema):
     run: str
     episodes: Int = Field(ge=1)
     start: StartName
-    seed: Int
+    seed: Seed
     pose: list[Num] | None = None
     env: dict[str, Any] | None = None  # env=robot: where to evaluate (else the run's own env)
     robot: dict[str, Any] | None = None

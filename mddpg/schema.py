@@ -23,7 +23,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Strict, StrictBool, StrictInt, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, Strict, StrictBool, StrictInt, ValidationError
 
 __all__ = [
     "Bool",
@@ -35,6 +35,7 @@ __all__ = [
     "allowed_list",
     "describe",
     "did_you_mean",
+    "Seed",
     "is_finite_number",
     "read_yaml",
     "validate",
@@ -43,6 +44,8 @@ __all__ = [
 Num = Annotated[float, Strict()]  # a finite int or float (booleans and strings refused)
 Int = StrictInt
 Bool = StrictBool
+# a seed: numpy, torch and gymnasium take 0 .. 2**32 - 1 everywhere a run passes one on
+Seed = Annotated[StrictInt, Field(ge=0, le=2**32 - 1)]
 
 M = TypeVar("M", bound="Schema")
 

@@ -131,12 +131,18 @@ def train(
     return final_evaluation(parts, cfg, out_dir, figure=figures)
 
 
-def checkpointed_episode(out_dir: Path) -> int:
-    """Episodes a resume of ``out_dir`` continues after (the fewest over a parallel run's
-    seeds; 0 without a checkpoint)."""
+def resume_hint(out_dir: Path) -> str:
+    """How to go on after a stopped run: ``resume=<out_dir>`` from its checkpoint (the fewest
+    episodes over a parallel run's seeds), or, with no checkpoint yet, the command again."""
     files = [out_dir / CHECKPOINT] if (out_dir / CHECKPOINT).is_file() else []
     files = files or sorted(out_dir.glob(f"seed_*/{CHECKPOINT}"))
-    return min((int(load_checkpoint(f)["episode"]) for f in files), default=0)
+    if not files:
+        return (
+            f"no episode was checkpointed yet, so there is nothing to resume: run the command "
+            f"again with another hydra.run.dir ({out_dir} keeps what was written)"
+        )
+    done = min(int(load_checkpoint(f)["episode"]) for f in files)
+    return f"resume={out_dir} continues from the checkpoint at episode {done}"
 
 
 def config_sources(config_name: str = "train") -> dict[str, str]:
@@ -236,10 +242,8 @@ def main(cfg: Any) -> dict[str, Any] | None:
         else:
             summary = train(plain, out_dir, sources, resume_state)
     except KeyboardInterrupt:
-        done = checkpointed_episode(out_dir)
         raise SystemExit(
-            f"interrupted; {out_dir / METRICS} has every finished episode, and "
-            f"resume={out_dir} continues from the checkpoint at episode {done}"
+            f"interrupted; {out_dir / METRICS} has every finished episode; {resume_hint(out_dir)}"
         ) from None
     except FloatingPointError as exc:
         raise SystemExit(f"error: {exc}") from None
@@ -250,11 +254,9 @@ def main(cfg: Any) -> dict[str, Any] | None:
 
         if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
             raise
-        done = checkpointed_episode(out_dir)
         raise SystemExit(
             f"error: {type(exc).__name__}: {exc}\nthe robot was stopped where it failed; "
-            f"{out_dir / METRICS} has every finished episode, and resume={out_dir} continues "
-            f"from the checkpoint at episode {done}"
+            f"{out_dir / METRICS} has every finished episode; {resume_hint(out_dir)}"
         ) from None
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective

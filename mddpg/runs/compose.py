@@ -20,7 +20,7 @@ from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
-from mddpg.schema import Bool, ConfigError, Int, Invalid, Num, Schema, validate
+from mddpg.schema import Bool, ConfigError, Int, Invalid, Num, Schema, Seed, validate
 
 __all__ = [
     "AgentSchema",
@@ -91,7 +91,7 @@ class EvalSchema(Schema):
 
     episodes: Int = Field(ge=1)
     start: StartName
-    seed: Int
+    seed: Seed
     pose: list[Num] | None = None
     extra_starts: list[Literal["random", "robustness", "search"]] = []
 
@@ -125,7 +125,7 @@ class ExplorationKindSchema(Schema):
 class TrainAppSchema(Schema):
     """The composed ``conf/train.yaml``; the tables are checked by their own loaders."""
 
-    seed: Int
+    seed: Seed
     seeds: Int = Field(default=1, ge=1, le=256)
     resume: str | None = None
     init_from: str | None = None

@@ -263,7 +263,23 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
             + ("" if folder.is_dir() else " (the folder does not exist)")
             + "; give a run folder written by mddpg-train",
         )
-    return torch.load(path, map_location="cpu", weights_only=False)
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # a damaged file: torch, pickle and zipfile raise many kinds
+        lines = str(exc).strip().splitlines()
+        reason = type(exc).__name__ + (f": {lines[0]}" if lines else "")
+        raise ResumeError(
+            str(path),
+            "",
+            f"cannot be read ({reason}); allowed: a {path.name} as mddpg-train "
+            "writes it (a damaged or cut copy cannot be resumed or evaluated: copy the run "
+            "folder again, or start a new run)",
+        ) from None
+    if not (isinstance(state, dict) and "episode" in state):
+        raise ResumeError(
+            str(path), "", f"not a checkpoint of mddpg-train (found {type(state).__name__})"
+        )
+    return state
 
 
 def checkpoint_state(
@@ -297,12 +313,24 @@ def resumed_config(
     e.g. ``["resume", "train.episodes"]``) are taken from ``current``.
 
     Any other given key is an error naming it: a resumed run is the same run, so it keeps the
-    settings it was trained with (the original overrides need not be repeated).
+    settings it was trained with (the original overrides need not be repeated). The group
+    choice ``env`` may be given when it is the run's own (``env=robot``: what brings the
+    ``robot.*`` keys into the composed config, to change the robot's address).
     """
 
     def resumable(key: str) -> bool:
         return any(key == r or key.startswith(r + ".") for r in RESUMABLE)
 
+    if "env" in given:  # the group choice that brings robot.* into the composed config
+        kind, was = current.get("env", {}).get("kind"), saved.get("env", {}).get("kind", "sim")
+        if kind != was:
+            raise ResumeError(
+                "resume",
+                "env",
+                f"found env.kind '{kind}' for a run trained with '{was}'; allowed: the run's "
+                f"own env (env={'sim' if was == 'sim' else 'robot'}), or no env= at all",
+            )
+        given = [k for k in given if k != "env"]
     fixed = [k for k in given if not resumable(k)]
     if fixed:
         raise ResumeError(

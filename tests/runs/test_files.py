@@ -108,6 +108,33 @@ def test_checkpoint_round_trip_and_missing_folder(tmp_path: Path) -> None:
         load_checkpoint(tmp_path / "nope" / "checkpoint.pt")
 
 
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"garbage\n", r"cannot be read \(ValueError: invalid literal"),
+        (b"", r"cannot be read \(EOFError: Ran out of input\)"),
+        (None, r"cannot be read \("),  # a real checkpoint cut after 300 bytes
+    ],
+)
+def test_a_damaged_checkpoint_is_one_error_naming_it(
+    tmp_path: Path, content: bytes | None, message: str
+) -> None:
+    path = tmp_path / "checkpoint.pt"
+    save_checkpoint(path, {"episode": 7, "config": {}, "payload": list(range(1000))})
+    path.write_bytes(path.read_bytes()[:300] if content is None else content)
+    with pytest.raises(ResumeError, match=message) as err:
+        load_checkpoint(path)
+    assert str(err.value).startswith(f"{path}: ") and "allowed: a checkpoint.pt" in str(err.value)
+
+
+def test_a_file_that_is_not_a_checkpoint_is_refused(tmp_path: Path) -> None:
+    import torch
+
+    torch.save([1, 2], tmp_path / "checkpoint.pt")
+    with pytest.raises(ResumeError, match="not a checkpoint of mddpg-train .found list"):
+        load_checkpoint(tmp_path / "checkpoint.pt")
+
+
 SAVED = {
     "seed": 3,
     "resume": None,
@@ -145,6 +172,18 @@ def test_resume_takes_the_resumable_keys_given_again() -> None:
 def test_resume_refuses_other_keys() -> None:
     with pytest.raises(ResumeError, match=r"resume: agent.tau: cannot change"):
         resumed_config(SAVED, CURRENT, ["resume", "agent.tau"])
+
+
+def test_resume_accepts_the_runs_own_env_and_refuses_another() -> None:
+    """``resume=<robot run> env=robot robot.port=...``: env=robot only brings robot.* into the
+    composed config; another env would move the run (to the simulator) and is refused."""
+    saved = {**SAVED, "env": {"kind": "robot"}, "robot": {"port": 1, "host": "h"}}
+    now = {**CURRENT, "env": {"kind": "robot"}, "robot": {"port": 2, "host": "x"}}
+    merged = resumed_config(saved, now, ["resume", "env", "robot.port"])
+    assert merged["robot"] == {"port": 2, "host": "h"} and merged["env"] == {"kind": "robot"}
+    with pytest.raises(ResumeError, match=r"resume: env: found env.kind 'sim' for a run trained "
+                       r"with 'robot'; allowed: the run's own env \(env=robot\)"):  # fmt: skip
+        resumed_config(saved, {**CURRENT, "env": {"kind": "sim"}}, ["resume", "env"])
 
 
 def test_draws_figures_follows_train_figures() -> None:

@@ -200,6 +200,12 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         (["task.contact=[1,2]"], "task.contact: found a list where the file has a mapping"),
         (["reward_rules.sets.reward.scale=0"], "use +reward_rules.sets.reward.scale=<value>"),
         (["resume=123"], "resume: found '123': no checkpoint.pt there (no such folder)"),
+        (["seed=-1"], "seed: found the number -1; allowed: a number >= 0"),
+        (["seed=99999999999999999999"], "seed: found the number 99999999999999999999; allowed: "
+         "a number <= 4294967295"),  # fmt: skip
+        (["eval.seed=-1"], "eval.seed: found the number -1; allowed: a number >= 0"),
+        (["robot.port=5"], "robot.*: in the composed config only with env=robot "
+         "(conf/env/robot.yaml); allowed: add env=robot"),  # fmt: skip
     ],
 )
 def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message: str) -> None:
@@ -308,3 +314,16 @@ def test_yaml_errors_in_a_user_task_are_one_line(tmp_path: Path, text: str, mess
     assert result.returncode == 1
     assert message in result.stderr and "Traceback" not in result.stderr, result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_resume_hint_names_the_checkpoint_or_says_there_is_none(tmp_path: Path) -> None:
+    """What a stopped run (Ctrl-C, a robot fault) says: resume from the checkpoint (the fewest
+    episodes over a parallel run's seeds), or, without one, that there is nothing to resume."""
+    from mddpg.runs.files import save_checkpoint
+    from mddpg.train import resume_hint
+
+    assert "no episode was checkpointed yet, so there is nothing to resume" in resume_hint(tmp_path)
+    for k, episode in ((0, 30), (1, 20)):
+        (tmp_path / f"seed_{k}").mkdir()
+        save_checkpoint(tmp_path / f"seed_{k}" / CHECKPOINT, {"episode": episode})
+    assert resume_hint(tmp_path) == f"resume={tmp_path} continues from the checkpoint at episode 20"
