@@ -31,3 +31,4 @@ hydra:
     name: report      # the log file: <report folder>/report.log
   run:
     dir: ${mddpg_or:${out},outputs/report/${now:%Y-%m-%d_%H-%M-%S-%f}}
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},out}  # not a run's folder

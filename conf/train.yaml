@@ -79,7 +79,9 @@ hydra:
     chdir: false
   run:                       # a resumed run writes into its own folder (no new one)
     dir: ${mddpg_run_dir:${resume},outputs/train/${now:%Y-%m-%d_%H-%M-%S-%f}}
-  output_subdir: ${mddpg_output_subdir:${resume}}   # .hydra, or .hydra/resume_<time>
+  output_subdir: ${mddpg_output_subdir:${resume},${hydra.runtime.output_dir},${hydra.mode}}
+                             # .hydra, or .hydra/resume_<time>; a new job into a run's folder
+                             # is refused before anything is written there
   sweep:
     dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

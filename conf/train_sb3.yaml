@@ -35,7 +35,7 @@ sb3:
 hydra:
   run:
     dir: outputs/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
-  output_subdir: .hydra
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # refuses a run's folder
   sweep:
     dir: multirun/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -51,7 +51,10 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
     if isinstance(exc, OverrideParseException):
         return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
     keyed = _keyed_error(exc, schema)
-    return keyed if keyed is not None else _first_line(str(exc))
+    if keyed is not None:
+        return keyed
+    line = _first_line(str(exc))  # a project check in a resolver, its type lost on the way
+    return line.removeprefix(f"{ConfigError.__name__} raised while resolving interpolation: ")
 
 
 def _missing_option(exc: Any) -> str:

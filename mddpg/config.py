@@ -151,12 +151,36 @@ def _eval_dir(run: Any) -> str:
     return str(run_folder(run, "conf/eval.yaml", "run"))
 
 
-def _output_subdir(resume: Any) -> str:
+RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make a folder a run
+
+
+def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str:
     """``hydra.output_subdir``: ``.hydra``, or ``.hydra/resume_<time>`` for a resumed run (the
-    run's own ``.hydra/`` is kept as it was)."""
+    run's own ``.hydra/`` is kept as it was). A new job whose ``output_dir`` already holds a
+    run (:data:`RUN_MARKS`) is refused here, before Hydra writes its ``.hydra/`` over the
+    run's: a :class:`~mddpg.schema.ConfigError` on ``key``, what the user set to that folder
+    (``hydra.mode`` ``RUN``: hydra.run.dir, ``MULTIRUN``: hydra.sweep.dir, else as given)."""
     import time
 
-    return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}" if resume else ".hydra"
+    mode = str(key).removeprefix("RunMode.")
+    key = {"RUN": "hydra.run.dir", "MULTIRUN": "hydra.sweep.dir"}.get(mode, str(key))
+
+    if resume:
+        return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
+    if output_dir is not None:
+        folder = Path(str(output_dir))
+        found = [m for m in RUN_MARKS if (folder / m).is_file()]
+        if found:
+            from mddpg.schema import ConfigError
+
+            raise ConfigError(
+                "command line",
+                key,
+                f"found {folder}, which holds a run already ({', '.join(found)}); allowed: a "
+                f"new folder (nothing of that run is changed; mddpg-train resume={folder} "
+                "continues it)",
+            )
+    return ".hydra"
 
 
 def register_run_resolvers() -> None:

@@ -166,6 +166,20 @@ def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> 
     missing = run_cli([f"resume={tmp_path / 'nope'}"], tmp_path)
     assert missing.returncode == 1 and "no checkpoint.pt there (no such folder)" in missing.stderr
     assert not (tmp_path / "nope").exists()
+    # a NEW run (or a report) into the run's folder: refused before Hydra writes its .hydra/
+    kept = {p: p.read_bytes() for p in run.rglob("*") if p.is_file() and p.suffix != ".log"}
+    for args, module, key in (
+        ([f"hydra.run.dir={run}", *TINY, "seed=7"], "mddpg.train", "hydra.run.dir"),
+        ([f"runs=[{run}]", f"out={run}"], "mddpg.report.app", "out"),
+    ):
+        over = run_cli(args, tmp_path, module)
+        assert over.returncode == 1, over.stderr[-2000:]
+        assert over.stderr.strip() == (
+            f"error: command line: {key}: found {run}, which holds a run already (metrics.csv, "
+            f"checkpoint.pt); allowed: a new folder (nothing of that run is changed; mddpg-train "
+            f"resume={run} continues it)"
+        )
+    assert {p: p.read_bytes() for p in kept} == kept
 
 
 def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
@@ -327,3 +341,19 @@ def test_resume_hint_names_the_checkpoint_or_says_there_is_none(tmp_path: Path) 
         (tmp_path / f"seed_{k}").mkdir()
         save_checkpoint(tmp_path / f"seed_{k}" / CHECKPOINT, {"episode": episode})
     assert resume_hint(tmp_path) == f"resume={tmp_path} continues from the checkpoint at episode 20"
+
+
+def test_output_subdir_refuses_a_new_job_in_a_runs_folder(tmp_path: Path) -> None:
+    """``hydra.output_subdir`` of a new job: ``.hydra`` in a folder without a run, a refusal
+    naming what the user set (hydra.run.dir, hydra.sweep.dir, out) in a run's folder, and a
+    resumed run's own ``.hydra/resume_<time>``."""
+    from mddpg.config import _output_subdir
+
+    assert _output_subdir(None, tmp_path, "RunMode.RUN") == ".hydra"
+    (tmp_path / "parallel.yaml").write_text("seeds: [0, 1]\n")
+    for mode, key in (("RunMode.RUN", "hydra.run.dir"), ("RunMode.MULTIRUN", "hydra.sweep.dir"),
+                      ("out", "out")):  # fmt: skip
+        with pytest.raises(ConfigError, match=f"{key}: found {tmp_path}, which holds a run "
+                           r"already \(parallel.yaml\)"):  # fmt: skip
+            _output_subdir(None, tmp_path, mode)
+    assert _output_subdir(str(tmp_path), tmp_path, "RunMode.RUN").startswith(".hydra/resume_")
