@@ -215,11 +215,16 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         (["reward_rules.sets.reward.scale=0"], "use +reward_rules.sets.reward.scale=<value>"),
         (["resume=123"], "resume: found '123': no checkpoint.pt there (no such folder)"),
         (["seed=-1"], "seed: found the number -1; allowed: a number >= 0"),
-        (["seed=99999999999999999999"], "seed: found the number 99999999999999999999; allowed: "
-         "a number <= 4294967295"),  # fmt: skip
+        (
+            ["seed=99999999999999999999"],
+            "seed: found the number 99999999999999999999; allowed: a number <= 4294967295",
+        ),
         (["eval.seed=-1"], "eval.seed: found the number -1; allowed: a number >= 0"),
-        (["robot.port=5"], "robot.*: in the composed config only with env=robot "
-         "(conf/env/robot.yaml); allowed: add env=robot"),  # fmt: skip
+        (
+            ["robot.port=5"],
+            "robot.*: in the composed config only with env=robot "
+            "(conf/env/robot.yaml); allowed: add env=robot",
+        ),
     ],
 )
 def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message: str) -> None:
