@@ -34,6 +34,7 @@ from mddpg.runs.files import (
     save_checkpoint,
 )
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule, train_loop
+from mddpg.schema import ConfigError
 
 log = logging.getLogger("mddpg.train")
 
@@ -131,6 +132,24 @@ def train(
     return final_evaluation(parts, cfg, out_dir, figure=figures)
 
 
+def check_not_a_sweep(hc: Any) -> None:
+    """Without ``-m``, a config that sweeps (an ``exp=`` of the paper's figures, or
+    ``hydra.sweeper.params`` given) would train the defaults once, quietly: one ConfigError."""
+    from hydra.types import RunMode
+
+    params = dict(hc.sweeper.get("params") or {})
+    if hc.mode != RunMode.MULTIRUN and params:
+        exp = hc.runtime.choices.get("exp")
+        what = f"exp={exp}" if exp not in (None, "null") else "hydra.sweeper.params"
+        swept = "; ".join(f"{k}: {v}" for k, v in params.items())
+        raise ConfigError(
+            "command line",
+            what,
+            f"a sweep ({swept}) given without -m; allowed: mddpg-train -m {what} ... (every "
+            "job of the sweep), or one job: one value of each swept key instead",
+        )
+
+
 def resume_hint(out_dir: Path) -> str:
     """How to go on after a stopped run: ``resume=<out_dir>`` from its checkpoint (the fewest
     episodes over a parallel run's seeds), or, with no checkpoint yet, the command again."""
@@ -206,6 +225,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
 
     plain = to_plain(cfg)
     hc = HydraConfig.get()
+    check_not_a_sweep(hc)
     out_dir = Path(hc.runtime.output_dir)
     resume_state = resume_states = None
     sources = config_sources()

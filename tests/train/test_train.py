@@ -220,6 +220,8 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
             "seed: found the number 99999999999999999999; allowed: a number <= 4294967295",
         ),
         (["eval.seed=-1"], "eval.seed: found the number -1; allowed: a number >= 0"),
+        (["exp=fig7"], "exp=fig7: a sweep (variant: sim_fuzzy_ou,sim_time_force_ou,"),
+        (["exp=fig7"], "given without -m; allowed: mddpg-train -m exp=fig7 ..."),
         (
             ["robot.port=5"],
             "robot.*: in the composed config only with env=robot "
