@@ -1,7 +1,7 @@
 # mddpg-plot-rules: membership functions, rule surfaces and cascade slices of a rule table.
 #   mddpg-plot-rules                                   # the default table, rules/reward/paper.yaml
 #   mddpg-plot-rules rules=reward/authors_code
-#   mddpg-plot-rules rules.sets.reward.and=min 'plot.fixed={dz: 0.5}'
+#   mddpg-plot-rules rules.sets.reward.and=min +plot.fixed.dz=0.5   # (+: plot.fixed is empty here)
 defaults:
   - rules: reward/paper
   - _self_

@@ -172,6 +172,25 @@ def missing_plugin(exc: BaseException) -> str | None:
     return None
 
 
+def null_group_choice(exc: ValueError) -> str | None:
+    """One line for a config group set to null on the command line (``task=null``), which
+    Hydra refuses with a ValueError that names neither the group nor its options; None for
+    other errors."""
+    import sys
+
+    from mddpg.resources import list_names
+
+    if "Config group override must be a string" not in str(exc):
+        return None
+    for arg in sys.argv[1:]:
+        key, _, value = arg.partition("=")
+        group = key.lstrip("+~").split("@")[0]
+        if value.strip() in ("null", "~", "None") and group and list_names(group):
+            options = ", ".join(list_names(group))
+            return f"{arg}: a config group needs one of its options; allowed: {options}"
+    return f"a config group set to null; allowed: one of its options ({_first_line(str(exc))})"
+
+
 def user_path_error(exc: OSError) -> str | None:
     """One line for a file-system error on a user's path (an output folder that cannot be made,
     a file without permission): the path(s), the reason and what is allowed. None, to keep the
@@ -236,6 +255,11 @@ def hydra_app(
                 raise SystemExit(f"error: {exc}") from None
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+            except ValueError as exc:
+                line = null_group_choice(exc)
+                if line is None:
+                    raise  # a bug: keep its traceback
+                raise SystemExit(f"error: {line}") from None
             except OSError as exc:
                 line = user_path_error(exc)
                 if line is None:
