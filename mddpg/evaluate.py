@@ -68,6 +68,7 @@ def evaluate_run(
         saved.update(env)
         source = "conf/eval.yaml (env)"
     parts = build(saved, {"app": source}, env=env_factory(saved, source))
+    getattr(parts.env, "unwrapped", parts.env).task.check_pose(pose, "conf/eval.yaml")
     restore(parts, state)
     summaries = compare_with_p_controller(
         parts, episodes, seed, start, out_dir, f"eval_{start}", run_dir.name, pose

@@ -150,6 +150,7 @@ def main(cfg: DictConfig) -> None:
             name = "p_controller" if c.controller else "zero increments"
             policies = {name: (env, zero_policy)}
             label = f"{task.name}, controller={c.controller}"
+        getattr(env, "unwrapped", env).task.check_pose(c.pose, app_source("plot_episode"))
         traces = {
             name: run_test_episode(e, pol, c.seed, c.start, c.pose)
             for name, (e, pol) in policies.items()

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 import typing
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -441,14 +441,11 @@ class TaskSchema(Schema):
                 "1-step success)",
             )
         if st.pose is not None:
-            shallowest = min(self._pose_depths(st.pose))
-            if shallowest >= goal:
-                raise Invalid(
-                    "start.pose",
-                    f"found {show(st.pose)} (every tip {shallowest:g} mm or more deep); allowed: "
-                    f"a pose with a tip shallower than episode.goal_depth = {goal:g} (a start at "
-                    "or beyond the goal would count as a 1-step success)",
-                )
+            problem = start_pose_problem(
+                st.pose, self.pegs.positions, self.tool_point_height, self.holes.depth, goal
+            )
+            if problem is not None:
+                raise Invalid("start.pose", problem)
         if st.min_force >= ep.max_force:
             raise Invalid(
                 "start.min_force",
@@ -484,14 +481,43 @@ class TaskSchema(Schema):
                         f"allowed: hole axes at least {need:g} mm apart",
                     )
 
-    def _pose_depths(self, pose: tuple[float, ...]) -> list[float]:
-        """Depth of every peg tip (mm below the top face) at ``pose``."""
-        _, _, pz, ox, oy, _ = pose
-        a, b = math.radians(ox), math.radians(oy)
-        # third row of R = Rz Ry Rx: tip height = Pz + r20 qx + r21 qy - r22 h
-        r20, r21, r22 = -math.sin(b), math.cos(b) * math.sin(a), math.cos(b) * math.cos(a)
-        h, top = self.tool_point_height, self.holes.depth
-        return [top - (pz + r20 * x + r21 * y - r22 * h) for x, y in self.pegs.positions]
+
+def tip_depths(
+    pose: Sequence[float],
+    positions: Sequence[Sequence[float]],
+    tool_point_height: float,
+    hole_depth: float,
+) -> list[float]:
+    """Depth of every peg tip (mm below the top face) at ``pose`` [Px, Py, Pz, Ox, Oy, Oz]
+    (mm, deg), pegs at ``positions`` (mm) in the tool frame."""
+    _, _, pz, ox, oy, _ = pose
+    a, b = math.radians(ox), math.radians(oy)
+    # third row of R = Rz Ry Rx: tip height = Pz + r20 qx + r21 qy - r22 h
+    r20, r21, r22 = -math.sin(b), math.cos(b) * math.sin(a), math.cos(b) * math.cos(a)
+    h = tool_point_height
+    return [hole_depth - (pz + r20 * x + r21 * y - r22 * h) for x, y in positions]
+
+
+def start_pose_problem(
+    pose: Sequence[float],
+    positions: Sequence[Sequence[float]],
+    tool_point_height: float,
+    hole_depth: float,
+    goal_depth: float,
+    task: str = "",
+) -> str | None:
+    """What is wrong with an exact start ``pose`` (see :func:`tip_depths`), as the "found ...;
+    allowed: ..." part of an error, or None: every tip at or beyond ``goal_depth`` (mm below the
+    top face) would count as a 1-step success."""
+    shallowest = min(tip_depths(pose, positions, tool_point_height, hole_depth))
+    if shallowest < goal_depth:
+        return None
+    owner = f"task {task}'s " if task else ""
+    return (
+        f"found {show(list(pose))} (every tip {shallowest:g} mm or more deep); allowed: a pose "
+        f"with a tip shallower than {owner}episode.goal_depth = {goal_depth:g} (a start at or "
+        "beyond the goal would count as a 1-step success)"
+    )
 
 
 # ---------------------------------------------------------------------- flat config
@@ -549,6 +575,18 @@ class TaskConfig:
     @property
     def n_pegs(self) -> int:
         return len(self.peg_xy)
+
+    def check_pose(self, pose: Sequence[float] | None, source: str, key: str = "pose") -> None:
+        """An exact start ``pose`` given outside the task file (eval.pose, mddpg-eval's and
+        mddpg-plot-episode's pose) checked as ``start.pose`` is: a :class:`TaskConfigError`
+        naming ``source`` and ``key``. None passes."""
+        if pose is None:
+            return
+        problem = start_pose_problem(
+            pose, self.peg_xy, self.tool_point_height, self.hole_depth, self.goal_depth, self.name
+        )
+        if problem is not None:
+            raise TaskConfigError(source, key, problem)
 
     def nominal_pose(self, depth: float = 0.0) -> list[float]:
         """Pose [Px, Py, Pz, Ox, Oy, Oz] with pegs coaxial and tips ``depth`` mm below the top."""

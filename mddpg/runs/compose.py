@@ -220,6 +220,7 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
 
     parse_reward_group(cfg["reward"], _label(sources, "reward", "reward"))
     task = load_task(cfg["task"], source=_label(sources, "task", "task"))
+    task.check_pose(app.eval.pose, _label(sources, "app", "train config"), "eval.pose")
     controller = load_controller(cfg["controller"], source=_label(sources, "controller", None))
     table = None
     if cfg["reward"].get("kind") == "fuzzy":

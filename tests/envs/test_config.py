@@ -18,6 +18,7 @@ from mddpg.envs import (
     load_task,
     sample_start,
 )
+from mddpg.envs.config import tip_depths
 from mddpg.resources import find_file
 from mddpg.schema import ConfigError
 
@@ -309,9 +310,26 @@ def test_start_pose_depth_check_matches_the_simulator():
     t = load_task("dual_peg")
     pose = [0.3, -0.2, t.nominal_pose(5.0)[2], 1.5, -2.0, 0.7]
     depths = forces_one(Geometry.from_task(t), pose)[1]
-    np.testing.assert_allclose(t.spec._pose_depths(tuple(pose)), depths, rtol=0, atol=1e-9)
+    mine = tip_depths(pose, t.peg_xy, t.tool_point_height, t.hole_depth)
+    np.testing.assert_allclose(mine, depths, rtol=0, atol=1e-9)
     # tilted about y: one tip deeper than the other; the shallower one decides (as success does)
     exact = {"start.mode": "exact", "start.pose": pose, "start.depth": [0.1, 0.2]}
     load_task(t, **{"episode.goal_depth": min(depths) + 0.01, **exact})
     message = error_of(t, **{"episode.goal_depth": min(depths) - 0.01, **exact})
     assert ": start.pose: found [0.3, -0.2" in message
+
+
+def test_check_pose_refuses_an_exact_start_at_or_beyond_the_goal() -> None:
+    """eval.pose / mddpg-eval's pose / mddpg-plot-episode's pose get start.pose's check: tips
+    5 mm deep pass (goal 40 mm), tips at the goal depth or deeper are one error naming the
+    source and key."""
+    t = load_task("dual_peg")
+    t.check_pose(None, "src")
+    t.check_pose(t.nominal_pose(5.0), "src")
+    with pytest.raises(ConfigError) as err:
+        t.check_pose(t.nominal_pose(40.0), "conf/eval.yaml", "pose")
+    assert str(err.value) == (
+        "conf/eval.yaml: pose: found [0, 0, 120, 0, 0, 0] (every tip 40 mm or more deep); "
+        "allowed: a pose with a tip shallower than task dual_peg's episode.goal_depth = 40 (a "
+        "start at or beyond the goal would count as a 1-step success)"
+    )

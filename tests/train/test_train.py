@@ -220,6 +220,11 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
             "seed: found the number 99999999999999999999; allowed: a number <= 4294967295",
         ),
         (["eval.seed=-1"], "eval.seed: found the number -1; allowed: a number >= 0"),
+        (
+            ["eval.start=exact", "eval.pose=[0,0,1,0,0,0]"],
+            "eval.pose: found [0, 0, 1, 0, 0, 0] (every tip 159 mm or more deep); allowed: a pose "
+            "with a tip shallower than task dual_peg's episode.goal_depth = 40",
+        ),
         (["task=null"], "task=null: a config group needs one of its options; allowed: dual_peg,"),
         (["exp=fig7"], "exp=fig7: a sweep (variant: sim_fuzzy_ou,sim_time_force_ou,"),
         (["exp=fig7"], "given without -m; allowed: mddpg-train -m exp=fig7 ..."),
