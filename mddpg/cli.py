@@ -237,10 +237,12 @@ def hydra_app(
 
         @functools.wraps(task)
         def checked_task(cfg: Any) -> Any:
+            from mddpg.fuzzy.errors import RuleEvaluationError
+
             try:
                 return task(cfg)
-            except ConfigError as exc:  # exit here: Hydra would add a line of its own
-                raise SystemExit(f"error: {exc}") from None
+            except (ConfigError, RuleEvaluationError) as exc:  # exit here: Hydra would add a
+                raise SystemExit(f"error: {exc}") from None  # line of its own
 
         hydra_main = hydra.main(
             version_base="1.3", config_path=str(CONF_DIR), config_name=config_name

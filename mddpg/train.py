@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from mddpg.cli import hydra_app
+from mddpg.fuzzy.errors import RuleEvaluationError
 from mddpg.runs.compose import Tables, TrainAppSchema, build, check_config, check_seed_count
 from mddpg.runs.files import (
     CHECKPOINT,
@@ -267,6 +268,11 @@ def main(cfg: Any) -> dict[str, Any] | None:
         ) from None
     except FloatingPointError as exc:
         raise SystemExit(f"error: {exc}") from None
+    except RuleEvaluationError as exc:  # a rule table that does not cover what training met
+        raise SystemExit(
+            f"error: {exc}\nfound while training: {out_dir / METRICS} has every finished "
+            "episode; fix the table (a copy in ./rules/, see mddpg-init) and start a new run"
+        ) from None
     except RuntimeError as exc:  # the robot: a link that could not recover, a failed search
         from mddpg.robot.env import SearchFailed
         from mddpg.robot.errors import LinkError

@@ -10,6 +10,7 @@ from mddpg.resources import ConfigNotFoundError
 from mddpg.schema import ConfigError, allowed_list, did_you_mean
 
 __all__ = [
+    "RuleEvaluationError",
     "RuleTableError",
     "RuleTableNotFoundError",
     "RuleTableWarning",
@@ -30,6 +31,13 @@ class RuleTableError(ConfigError):
 
 class RuleTableNotFoundError(RuleTableError, ConfigNotFoundError):
     """A table path or name that matches no file (the message lists where it looked)."""
+
+
+class RuleEvaluationError(ValueError):
+    """An input a loaded table does not cover, met while evaluating it: no rule of a set fires
+    (a ``partial`` table with a gap and no ``no_rule_fires``), or an input outside its universe
+    with ``options.out_of_range: raise``. A table mistake found at run time; the message names
+    the table's file and the set or input."""
 
 
 class RuleTableWarning(UserWarning):

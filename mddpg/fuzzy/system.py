@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mddpg.fuzzy.errors import RuleEvaluationError
 from mddpg.fuzzy.membership import TermBank
 from mddpg.schema import allowed_list, did_you_mean
 
@@ -31,7 +32,7 @@ AND_OPERATORS = ("product", "min")
 OUT_OF_RANGE = ("clamp", "raise")
 
 
-class NoRuleFiredError(ValueError):
+class NoRuleFiredError(RuleEvaluationError):
     """No rule of a set fired for some input, and the set has no ``no_rule_fires`` value."""
 
 
@@ -273,7 +274,10 @@ class RuleSystem:
                     self.variables[v].bank.evaluate(self._clip_internal(v, known[v]))
                     for v in rule_set.inputs
                 ]
-                known[name] = rule_set.evaluate_memberships(mus)
+                try:
+                    known[name] = rule_set.evaluate_memberships(mus)
+                except NoRuleFiredError as exc:
+                    raise NoRuleFiredError(f"{self.source}: {exc}") from None
                 out[name][start:stop] = known[name]
         return {name: values.reshape(shape) for name, values in out.items()}
 
@@ -289,7 +293,10 @@ class RuleSystem:
                 x = known[v]
                 lo, hi = var.universe
                 active.append(var.bank.active(lo if x < lo else (hi if x > hi else x)))
-            known[name] = result[name] = rule_set.evaluate_scalar(active)
+            try:
+                known[name] = result[name] = rule_set.evaluate_scalar(active)
+            except NoRuleFiredError as exc:
+                raise NoRuleFiredError(f"{self.source}: {exc}") from None
         return result
 
     # ------------------------------------------------------------------ input checks
@@ -320,7 +327,7 @@ class RuleSystem:
         lo, hi = self.variables[name].universe
         if self.out_of_range == "raise" and (x.min(initial=lo) < lo or x.max(initial=hi) > hi):
             bad = x[(x < lo) | (x > hi)][0]
-            raise ValueError(
+            raise RuleEvaluationError(
                 f"{self.source}: input '{name}' = {bad:g} is outside its universe [{lo:g}, {hi:g}]"
                 f" {self.unit(name)} (options.out_of_range is 'raise'; 'clamp' clips instead)"
             )
@@ -333,7 +340,7 @@ class RuleSystem:
         if lo <= x <= hi:
             return x
         if self.out_of_range == "raise":
-            raise ValueError(
+            raise RuleEvaluationError(
                 f"{self.source}: input '{name}' = {x:g} is outside its universe [{lo:g}, {hi:g}]"
                 f" {self.unit(name)} (options.out_of_range is 'raise'; 'clamp' clips instead)"
             )

@@ -370,3 +370,42 @@ def test_output_subdir_refuses_a_new_job_in_a_runs_folder(tmp_path: Path) -> Non
                            r"already \(parallel.yaml\)"):  # fmt: skip
             _output_subdir(None, tmp_path, mode)
     assert _output_subdir(str(tmp_path), tmp_path, "RunMode.RUN").startswith(".hydra/resume_")
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        ("gap", "rules/reward/mine.yaml: rule set 'force_moment': no rule fires for this input"),
+        ("raise", "rules/reward/mine.yaml: input 'depth' = "),
+    ],
+)
+def test_a_rule_table_that_fails_while_training_is_one_error_naming_it(
+    tmp_path: Path, edit: str, message: str
+) -> None:
+    """A table that loads but does not cover what training meets (a partial table with a gap,
+    ``out_of_range: raise`` with depths past the goal): the table's file and what to do, no
+    traceback."""
+    import yaml
+
+    from mddpg.resources import find_file
+
+    table = yaml.safe_load(find_file("rules/reward", "paper").read_text())
+    if edit == "gap":  # the two strongest moment rows left out
+        fm = table["sets"]["force_moment"]
+        fm["partial"] = True
+        fm["grid"]["values"][3:] = [[None] * 5, [None] * 5]
+    else:
+        table.setdefault("options", {})["out_of_range"] = "raise"
+    (tmp_path / "rules" / "reward").mkdir(parents=True)
+    (tmp_path / "rules" / "reward" / "mine.yaml").write_text(yaml.safe_dump(table))
+    run = tmp_path / "run"
+    args = [f"hydra.run.dir={run}", *TINY, "train.episodes=5", "rules/reward@reward_rules=mine"]
+    result = run_cli(args, tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    first, second = result.stderr.strip().splitlines()[-2:]
+    assert first.startswith(f"error: {message}"), result.stderr[-2000:]
+    assert second == (
+        f"found while training: {run / 'metrics.csv'} has every finished episode; fix the table "
+        "(a copy in ./rules/, see mddpg-init) and start a new run"
+    )
