@@ -14,6 +14,7 @@ import functools
 import os
 import re
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from mddpg.schema import ConfigError, did_you_mean
@@ -72,7 +73,23 @@ def _missing_option(exc: Any) -> str:
         return f"{missing}: no such config; {_first_line(str(exc))}"
     given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
     shown = given[0] if given else f"{group}={name}"
-    return f"{shown}: no such option; allowed: {', '.join(options)}{did_you_mean(name, options)}"
+    options = [o for o in options if ".hydra/" not in o]  # run folders under a searched one
+    key, _, value = shown.partition("=")
+    if value.endswith((".yaml", ".yml")) and not Path(value).expanduser().is_file():
+        from mddpg.resources import list_names
+
+        names = list_names(key.lstrip("+~").split("@")[0])[:3]
+        return (
+            f"{shown}: no such file (relative to {Path.cwd()}); allowed: an existing file, or "
+            f"a name of the group (e.g. {', '.join(names) or 'none'})"
+        )
+    listed = ", ".join(options[:_SHOWN_OPTIONS])
+    if len(options) > _SHOWN_OPTIONS:
+        listed += f", ... ({len(options) - _SHOWN_OPTIONS} more)"
+    return f"{shown}: no such option; allowed: {listed}{did_you_mean(name, options)}"
+
+
+_SHOWN_OPTIONS = 40  # a group's options listed in an error at most
 
 
 def _keyed_error(exc: BaseException, schema: Any) -> str | None:

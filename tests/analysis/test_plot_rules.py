@@ -246,3 +246,23 @@ def test_plot_command_names_a_wrong_slice(tmp_path: Path) -> None:
         "rules/reward/paper.yaml; allowed: depth, dz, force, moment (did you mean 'force'?)"
     )
     assert not list(tmp_path.glob("*.png"))
+
+
+def test_a_missing_table_file_is_one_short_line(tmp_path: Path) -> None:
+    """``rules=<path>.yaml`` that does not exist: "no such file", not every YAML file under the
+    working directory (run folders' .hydra/ included) as "allowed" options."""
+    for k in range(60):  # run folders under the working directory
+        (tmp_path / "runs" / f"r{k}" / ".hydra").mkdir(parents=True)
+        (tmp_path / "runs" / f"r{k}" / ".hydra" / "config.yaml").write_text("a: 1\n")
+    missing = tmp_path / "nope.yaml"
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.analysis.plot_rules", f"hydra.run.dir={tmp_path}/out",
+         f"rules={missing}"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith(f"error: rules={missing}: no such file (relative to {tmp_path}); ")
+    assert ".hydra" not in line and line.endswith(
+        "(e.g. controller/authors_code, controller/paper_robot, controller/paper_sim)"
+    )
