@@ -189,6 +189,43 @@ def missing_plugin(exc: BaseException) -> str | None:
     return None
 
 
+def known_value_error(exc: ValueError) -> str | None:
+    """One line for the ValueErrors of a user's mistake that Hydra, its launchers or logging
+    raise without naming it (:func:`null_group_choice`, ``hydra.launcher.n_jobs=0``, a log
+    file that cannot be written, a config file that is not UTF-8); None for others (bugs)."""
+    cause = exc.__cause__ or exc.__context__
+    if "Unable to configure handler" in str(exc) and isinstance(cause, OSError):
+        return user_path_error(cause)
+    if "n_jobs == 0" in str(exc):
+        return (
+            "hydra.launcher.n_jobs: found 0; allowed: a number >= 1 (jobs at a time), or -1 "
+            "(one per core)"
+        )
+    if isinstance(exc, UnicodeDecodeError):
+        return unreadable_config(exc)
+    return null_group_choice(exc)
+
+
+def unreadable_config(exc: BaseException) -> str | None:
+    """One line for a config file Hydra read but could not load: not UTF-8 text, or YAML that
+    is a number or a string instead of a mapping (the file is taken from the loader's frame);
+    None for other errors."""
+    text = str(exc)
+    if not (isinstance(exc, UnicodeDecodeError) or text.startswith("Invalid loaded object type")):
+        return None
+    where = "a config file"
+    tb = exc.__traceback__
+    while tb is not None:  # innermost frame that names the file being loaded
+        path = tb.tb_frame.f_locals.get("full_path")
+        if isinstance(path, str):
+            where = path
+        tb = tb.tb_next
+    if isinstance(exc, UnicodeDecodeError):
+        return f"{where}: not UTF-8 text ({exc.reason} at byte {exc.start}); allowed: a YAML file"
+    kind = text.rsplit(":", 1)[-1].strip()
+    return f"{where}: holds a single {kind}, not a mapping; allowed: a YAML mapping (key: value)"
+
+
 def null_group_choice(exc: ValueError) -> str | None:
     """One line for a config group set to null on the command line (``task=null``), which
     Hydra refuses with a ValueError that names neither the group nor its options; None for
@@ -208,7 +245,13 @@ def null_group_choice(exc: ValueError) -> str | None:
     return f"a config group set to null; allowed: one of its options ({_first_line(str(exc))})"
 
 
-def user_path_error(exc: OSError) -> str | None:
+_PATH_ALLOWED = (
+    "a path this user can read, or create and write (outputs: hydra.run.dir, hydra.sweep.dir, "
+    "out= of mddpg-report)"
+)
+
+
+def user_path_error(exc: OSError, allowed: str = _PATH_ALLOWED) -> str | None:
     """One line for a file-system error on a user's path (an output folder that cannot be made,
     a file without permission): the path(s), the reason and what is allowed. None, to keep the
     traceback, for an error without a path, on a path inside the installed package (a bug or a
@@ -221,10 +264,7 @@ def user_path_error(exc: OSError) -> str | None:
     paths = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 is not None else [])
     if any(Path(p).resolve().is_relative_to(package) for p in paths):
         return None
-    return (
-        f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: a path this user can read, or "
-        "create and write (outputs: hydra.run.dir, hydra.sweep.dir, out= of mddpg-report)"
-    )
+    return f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: {allowed}"
 
 
 def hydra_app(
@@ -275,12 +315,12 @@ def hydra_app(
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
             except ValueError as exc:
-                line = null_group_choice(exc)
+                line = known_value_error(exc)
                 if line is None:
                     raise  # a bug: keep its traceback
                 raise SystemExit(f"error: {line}") from None
             except OSError as exc:
-                line = user_path_error(exc)
+                line = unreadable_config(exc) or user_path_error(exc)
                 if line is None:
                     raise  # not a path of the user's: keep its traceback
                 raise SystemExit(f"error: {line}") from None

@@ -90,6 +90,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"mddpg-init: {exc}; nothing written", file=sys.stderr)
         return 1
+    except OSError as exc:  # a folder that cannot be made or written (read-only, no permission)
+        from mddpg.cli import user_path_error
+
+        line = user_path_error(exc, "a folder this user can create and write")
+        if line is None:
+            raise
+        print(f"mddpg-init: {line}", file=sys.stderr)
+        return 1
     print(_summary(target, files))
     return 0
 

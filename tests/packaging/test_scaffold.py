@@ -80,3 +80,13 @@ def test_refuses_the_shipped_folder_and_a_file(
     plain.write_text("x")
     assert main([str(plain)]) == 1
     assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_a_folder_that_cannot_be_made_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "afile").write_text("x\n")
+    assert main([str(tmp_path / "afile" / "sub")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"mddpg-init: {tmp_path / 'afile' / 'sub'}")
+    assert err.endswith(": Not a directory; allowed: a folder this user can create and write")

@@ -409,3 +409,44 @@ def test_a_rule_table_that_fails_while_training_is_one_error_naming_it(
         f"found while training: {run / 'metrics.csv'} has every finished episode; fix the table "
         "(a copy in ./rules/, see mddpg-init) and start a new run"
     )
+
+
+def test_value_errors_of_user_mistakes_are_one_line(tmp_path: Path) -> None:
+    """The ValueErrors Hydra, joblib and logging raise for a user's mistake without naming it
+    become one line naming it; any other ValueError keeps its traceback (None)."""
+    from mddpg.cli import known_value_error
+
+    log = tmp_path / "ro" / "train.log"
+    try:
+        try:
+            raise OSError(30, "Read-only file system", str(log))
+        except OSError as cause:
+            raise ValueError("Unable to configure handler 'file'") from cause
+    except ValueError as exc:
+        assert known_value_error(exc) == (
+            f"{log}: Read-only file system; allowed: a path this user can read, or create and "
+            "write (outputs: hydra.run.dir, hydra.sweep.dir, out= of mddpg-report)"
+        )
+    assert known_value_error(ValueError("n_jobs == 0 in Parallel has no meaning")) == (
+        "hydra.launcher.n_jobs: found 0; allowed: a number >= 1 (jobs at a time), or -1 (one "
+        "per core)"
+    )
+    assert known_value_error(ValueError("a bug")) is None
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"5\n", "holds a single int, not a mapping; allowed: a YAML mapping (key: value)"),
+        (b"\xff\xfe", "not UTF-8 text (invalid start byte at byte 0); allowed: a YAML file"),
+    ],
+)
+def test_a_task_file_that_cannot_be_loaded_is_one_line_naming_it(
+    tmp_path: Path, content: bytes, message: str
+) -> None:
+    (tmp_path / "conf" / "task").mkdir(parents=True)
+    (tmp_path / "conf" / "task" / "mine.yaml").write_bytes(content)
+    result = run_cli([f"hydra.run.dir={tmp_path}/run", "task=mine"], tmp_path)
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    (line,) = result.stderr.strip().splitlines()
+    assert line == f"error: {(tmp_path / 'conf' / 'task' / 'mine.yaml').resolve()}: {message}"
