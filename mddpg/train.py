@@ -35,7 +35,7 @@ from mddpg.runs.files import (
     save_checkpoint,
 )
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule, train_loop
-from mddpg.schema import ConfigError
+from mddpg.schema import ConfigError, validate
 
 log = logging.getLogger("mddpg.train")
 
@@ -240,6 +240,16 @@ def main(cfg: Any) -> dict[str, Any] | None:
             run_dir = run_folder(plain["resume"], "resume", "")
             resume_state = load_checkpoint(run_dir / CHECKPOINT)
             saved = resume_state["config"]
+        # this command's own keys first (a misspelt key is "unknown", not "cannot change"; a
+        # bad value names the command line, not the run's saved config)
+        validate(TrainAppSchema, plain, sources["app"])
+        if out_dir.resolve() != run_dir.resolve():
+            raise ConfigError(
+                sources["app"],
+                "hydra.run.dir",
+                f"found {out_dir} with resume={run_dir}; allowed: no hydra.run.dir (a resumed "
+                "run writes into its own folder)",
+            )
         plain = resumed_config(saved, plain, given)
         sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
         out_dir = run_dir

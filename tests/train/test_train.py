@@ -163,6 +163,16 @@ def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> 
     assert refused.returncode == 1
     assert "resume: agent.tau: cannot change" in refused.stderr
     assert "Traceback" not in refused.stderr
+    for args, message in (  # this command's own mistakes are named as such
+        (["+train.episode=9"], "train.episode: unknown key; allowed: episodes,"),
+        (["train.checkpoint_every=0"], "train.checkpoint_every=0: train.checkpoint_every: found "
+         "the number 0; allowed: a number >= 1"),
+        ([f"hydra.run.dir={tmp_path / 'else'}"], f"hydra.run.dir: found {tmp_path / 'else'} "
+         f"with resume={run}; allowed: no hydra.run.dir"),
+    ):  # fmt: skip
+        wrong = run_cli([f"resume={run}", *args], tmp_path)
+        assert wrong.returncode == 1 and "Traceback" not in wrong.stderr, wrong.stderr[-2000:]
+        assert message in wrong.stderr and "(resumed run)" not in wrong.stderr, wrong.stderr
     missing = run_cli([f"resume={tmp_path / 'nope'}"], tmp_path)
     assert missing.returncode == 1 and "no checkpoint.pt there (no such folder)" in missing.stderr
     assert not (tmp_path / "nope").exists()
