@@ -87,6 +87,11 @@ def is_parallel_run(folder: Path) -> bool:
     return (Path(folder) / MARKER).is_file()
 
 
+def _first_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else ""
+
+
 def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The base config (``seed`` the first seed, ``train.parallel_seeds`` S) and the S seeds'
     checkpoints of a parallel run folder, for ``train_parallel(cfg, folder, ...,
@@ -94,8 +99,18 @@ def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     import yaml
 
     folder = Path(folder)
-    info = yaml.safe_load((folder / MARKER).read_text())
-    seeds = [int(s) for s in info["seeds"]]
+    try:
+        info = yaml.safe_load((folder / MARKER).read_text())
+        seeds = [int(s) for s in info["seeds"]]
+    except (yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        raise ResumeError(
+            str(folder / MARKER),
+            "seeds",
+            f"cannot be read ({type(exc).__name__}: {_first_line(exc)}); allowed: the file as "
+            "mddpg-train wrote it (seeds: a list of the run's seeds), or resume= one seed folder",
+        ) from None
+    if not seeds:
+        raise ResumeError(str(folder / MARKER), "seeds", "found none; allowed: the run's seeds")
     states = [load_checkpoint(seed_folder(folder, s) / CHECKPOINT) for s in seeds]
     cfg = copy.deepcopy(dict(states[0]["config"]))
     cfg["seed"] = seeds[0]

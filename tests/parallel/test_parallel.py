@@ -198,3 +198,26 @@ def test_init_from_starts_every_seed_from_the_run(tmp_path: Path, no_figures: No
     for s in (3, 4):  # one episode, no update: the actors are still the source's
         actor = load_checkpoint(seed_folder(out, s) / CHECKPOINT)["agent"]["actor"]
         assert all(torch.equal(actor[k], trained[k]) for k in trained)
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("seeds: 5\n", "TypeError: 'int' object is not iterable"),
+        ("seeds: [0,\n  - x", "ParserError: while parsing a flow node"),
+        ("folders: [seed_0]\n", "KeyError: 'seeds'"),
+        ("seeds: []\n", None),
+    ],
+)
+def test_a_damaged_parallel_yaml_is_one_error_naming_it(
+    tmp_path: Path, text: str, reason: str | None
+) -> None:
+
+    (tmp_path / "parallel.yaml").write_text(text)
+    with pytest.raises(ResumeError) as err:
+        load_parallel(tmp_path)
+    head = f"{tmp_path / 'parallel.yaml'}: seeds: "
+    if reason is None:
+        assert str(err.value) == head + "found none; allowed: the run's seeds"
+    else:
+        assert str(err.value).startswith(head + f"cannot be read ({reason})")
