@@ -245,7 +245,9 @@ def compare_figure(
         n = min(len(r["episode"]) for r in runs)
         ep = runs[0]["episode"][:n]
         for ax, key in zip(flat, keys, strict=False):
-            curves = np.array([rolling_mean(r[key][:n], window) for r in runs])
+            curves = np.array(  # a column a run's file lacks (an older version): no data
+                [rolling_mean(r[key][:n] if key in r else np.full(n, np.nan), window) for r in runs]
+            )
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns
                 mean = np.nanmean(curves, axis=0)

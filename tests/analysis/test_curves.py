@@ -243,3 +243,19 @@ def test_plot_curves_command_reports_config_mistakes_in_one_line(tmp_path: Path)
     )
     result = run_app(tmp_path)
     assert "runs: found None; allowed: a list of run or sweep folders" in result.stderr
+
+
+def test_compare_draws_no_data_for_a_column_a_run_lacks() -> None:
+    """A metrics.csv of an older version (no peak_force column) beside a full one: its panel
+    says "no data" for that run instead of a KeyError."""
+    full = metrics_of(40, 0)
+    old = {k: v for k, v in metrics_of(40, 1).items() if k not in ("peak_force", "peak_moment")}
+    keys = ("steps", "peak_force", "peak_moment")
+    fig = compare_figure({"old": [old], "both": [old, full]}, keys, window=5)
+    panels = {ax.get_ylabel(): ax for ax in fig.axes if ax.get_visible()}
+    force = panels["peak force [N]"]
+    old_line, both_line = force.lines[:2]
+    assert np.isnan(old_line.get_ydata()).all()
+    assert np.isfinite(both_line.get_ydata()).all()  # the full run's values (nanmean)
+    assert not any(t.get_text() == "no data" for t in panels["peak moment [Nm]"].texts)
+    plt.close(fig)
