@@ -54,9 +54,19 @@ def user_roots() -> list[Path]:
     """Folders whose ``conf/`` and ``rules/`` come before the shipped ones, in order: those
     listed by :data:`ENV_VAR` when it is set (and not empty), else the working directory."""
     value = os.environ.get(ENV_VAR, "").strip()
-    if value:
-        return [Path(p).expanduser().resolve() for p in value.split(os.pathsep) if p.strip()]
-    return [Path.cwd().resolve()]
+    if not value:
+        return [Path.cwd().resolve()]
+    roots = [Path(p).expanduser().resolve() for p in value.split(os.pathsep) if p.strip()]
+    for root in roots:  # a mistyped folder would silently leave the user's tables unused
+        if not ((root / "conf").is_dir() or (root / "rules").is_dir()):
+            held = "no such folder" if not root.exists() else "neither conf/ nor rules/ in it"
+            raise ConfigError(
+                "environment",
+                ENV_VAR,
+                f"found '{root}' ({held}); allowed: folders holding conf/ and/or rules/ "
+                f"(mddpg-init DIR makes one), separated by '{os.pathsep}', or {ENV_VAR} unset",
+            )
+    return roots
 
 
 def _dirs(kind: str) -> list[Path]:

@@ -140,8 +140,18 @@ def test_paths_relative_to_cwd_and_absolute(empty_cwd: Path) -> None:
 
 
 def test_missing_env_var_root_is_reported(empty_cwd: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A mistyped folder in the variable is an error at once, also for a name the shipped
+    folders hold (it would silently leave the user's own tables unused)."""
     missing = empty_cwd / "typo"
     monkeypatch.setenv(ENV_VAR, str(missing))
-    with pytest.raises(ConfigNotFoundError) as info:
-        find_file("task", "my_task")
-    assert f"{ENV_VAR} lists {missing} without a conf/ folder" in str(info.value)
+    for name in ("my_task", "dual_peg"):
+        with pytest.raises(ConfigError) as info:
+            find_file("task", name)
+        assert str(info.value) == (
+            f"environment: {ENV_VAR}: found '{missing}' (no such folder); allowed: folders "
+            f"holding conf/ and/or rules/ (mddpg-init DIR makes one), separated by "
+            f"'{os.pathsep}', or {ENV_VAR} unset"
+        )
+    (missing / "notes").mkdir(parents=True)
+    with pytest.raises(ConfigError, match="neither conf/ nor rules/ in it"):
+        resources.user_roots()
