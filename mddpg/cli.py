@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import os
 import re
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -226,6 +227,26 @@ def unreadable_config(exc: BaseException) -> str | None:
     return f"{where}: holds a single {kind}, not a mapping; allowed: a YAML mapping (key: value)"
 
 
+def group_list_choice(args: list[str]) -> str | None:
+    """One line for a config group given a list (``task=[dual_peg,single_peg]``), which Hydra
+    merges into one config (the last wins key by key) where a sweep was meant; None when no
+    argument does that. Hydra's own groups (``hydra/...``) are left alone."""
+    from mddpg.resources import list_names
+
+    for arg in args:
+        key, _, value = arg.partition("=")
+        group = key.lstrip("+~").split("@")[0]
+        if not value.startswith("[") or group.startswith("hydra") or not group:
+            continue
+        if list_names(group):
+            inner = value.strip("[]")
+            return (
+                f"{arg}: a list merges the options into one config; allowed: one option "
+                f"({group}=<name>), or a sweep over them: -m {key}={inner}"
+            )
+    return None
+
+
 def null_group_choice(exc: ValueError) -> str | None:
     """One line for a config group set to null on the command line (``task=null``), which
     Hydra refuses with a ValueError that names neither the group nor its options; None for
@@ -309,6 +330,9 @@ def hydra_app(
         def main() -> Any:
             os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # errors reach us, not Hydra's printer
             try:
+                listed = group_list_choice(sys.argv[1:])
+                if listed is not None:
+                    raise SystemExit(f"error: {listed}")
                 return hydra_main()
             except ConfigError as exc:
                 raise SystemExit(f"error: {exc}") from None

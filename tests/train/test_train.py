@@ -236,6 +236,11 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
             "with a tip shallower than task dual_peg's episode.goal_depth = 40",
         ),
         (["task=null"], "task=null: a config group needs one of its options; allowed: dual_peg,"),
+        (
+            ["task=[dual_peg,single_peg]"],
+            "task=[dual_peg,single_peg]: a list merges the options into one config; allowed: one "
+            "option (task=<name>), or a sweep over them: -m task=dual_peg,single_peg",
+        ),
         (["exp=fig7"], "exp=fig7: a sweep (variant: sim_fuzzy_ou,sim_time_force_ou,"),
         (["exp=fig7"], "given without -m; allowed: mddpg-train -m exp=fig7 ..."),
         (
