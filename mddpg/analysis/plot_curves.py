@@ -29,7 +29,7 @@ from mddpg.analysis.curves import (
 )
 from mddpg.cli import hydra_app
 from mddpg.config import app_source, to_plain
-from mddpg.schema import Bool, ConfigError, Int, Invalid, Schema, validate
+from mddpg.schema import Bool, ConfigError, Int, Invalid, Schema, did_you_mean, validate
 
 FINAL_KEYS = ("steps", "return", "success")
 
@@ -54,6 +54,20 @@ class PlotCurvesAppSchema(Schema):
 
 
 Metrics = dict[str, np.ndarray]
+
+
+def check_pool(pool: list[str], runs: list[Path], source: str) -> None:
+    """A ``pool`` key (beyond ``seed``) that no run's overrides set is a :class:`ConfigError`
+    (a misspelt key would silently pool nothing)."""
+    keys = sorted({o.split("=")[0].lstrip("+~") for r in runs for o in run_overrides(r, ()) or []})
+    for p in pool:
+        if p != "seed" and p not in keys:
+            raise ConfigError(
+                source,
+                "pool",
+                f"found '{p}', a key no run's overrides set; allowed: keys they set "
+                f"({', '.join(keys) or 'none'}){did_you_mean(p, keys)}",
+            )
 
 
 def group_runs(
@@ -91,6 +105,7 @@ def main(cfg: DictConfig) -> None:
         given = [c.runs] if isinstance(c.runs, str) else list(c.runs or [])
         runs = find_runs([Path(p) for p in given], source=app_source("plot_curves", ("runs",)))
         metrics = {run: load_metrics(run / "metrics.csv") for run in runs}
+        check_pool(c.pool, runs, app_source("plot_curves", ("pool",)))
     except ConfigError as exc:
         raise SystemExit(f"error: {exc}") from None
     groups, overrides = group_runs(metrics, c.pool)

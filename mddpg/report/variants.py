@@ -69,6 +69,23 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def check_pool(pool: Iterable[str], runs: Sequence[Run], source: str) -> None:
+    """A ``pool`` key (beyond :data:`DEFAULT_POOL`) that is a key of none of the runs'
+    composed configs, nor above one, is a :class:`ConfigError` (a misspelt key would silently
+    pool nothing and split the variants)."""
+    from mddpg.schema import ConfigError, did_you_mean
+
+    keys = sorted({k for r in runs for k in flatten(r.config)})
+    for p in pool:
+        if p not in DEFAULT_POOL and not any(pooled(k, [p]) for k in keys):
+            raise ConfigError(
+                source,
+                "pool",
+                f"found '{p}', a key of none of the runs' composed configs; allowed: their "
+                f"dotted keys (e.g. agent.tau, reward.kind){did_you_mean(p, keys)}",
+            )
+
+
 def pooled(key: str, pool: Iterable[str]) -> bool:
     """Whether ``key`` is one of ``pool`` or below one (``hydra`` pools ``hydra.run.dir``)."""
     return any(key == p or key.startswith(f"{p}.") for p in pool)

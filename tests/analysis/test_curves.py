@@ -259,3 +259,19 @@ def test_compare_draws_no_data_for_a_column_a_run_lacks() -> None:
     assert np.isfinite(both_line.get_ydata()).all()  # the full run's values (nanmean)
     assert not any(t.get_text() == "no data" for t in panels["peak moment [Nm]"].texts)
     plt.close(fig)
+
+
+def test_plot_curves_refuses_a_pool_key_no_run_sets(tmp_path: Path) -> None:
+    from mddpg.analysis.plot_curves import check_pool
+
+    for i in range(2):
+        (tmp_path / str(i) / ".hydra").mkdir(parents=True)
+        (tmp_path / str(i) / ".hydra" / "overrides.yaml").write_text(f"- seed={i}\n- reward=time\n")
+    runs = [tmp_path / "0", tmp_path / "1"]
+    check_pool(["seed", "reward"], runs, "src")
+    with pytest.raises(ConfigError) as err:
+        check_pool(["rewrd"], runs, "src")
+    assert str(err.value) == (
+        "src: pool: found 'rewrd', a key no run's overrides set; allowed: keys they set (reward, "
+        "seed) (did you mean 'reward'?)"
+    )

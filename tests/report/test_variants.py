@@ -93,3 +93,20 @@ def test_select_matches_numbers_as_numbers_and_lists_as_any_of(tmp_path: Path) -
     assert [v.id for v in select(variants, {"controller.b": 1.0})] == ["V3"]
     assert [v.id for v in select(variants, {"controller.b": "0.3"})] == ["V2"]
     assert select(variants, {"no.such.key": 1}) == []
+
+
+def test_a_pool_key_of_no_run_is_refused_with_a_hint(tmp_path: Path) -> None:
+    """``pool=[sed]`` would pool nothing and split the variants by seed, silently."""
+    import pytest
+
+    from mddpg.report.variants import DEFAULT_POOL, check_pool
+    from mddpg.schema import ConfigError
+
+    for i in range(2):
+        make_run(tmp_path / str(i), config(seed=i))
+    runs, _ = discover([tmp_path])
+    check_pool([*DEFAULT_POOL, "agent", "agent.gamma", "train"], runs, "src")  # keys and above
+    with pytest.raises(ConfigError) as err:
+        check_pool(["sed"], runs, "src")
+    assert str(err.value).startswith("src: pool: found 'sed', a key of none of the runs' composed")
+    assert str(err.value).endswith("(did you mean 'seed'?)")
