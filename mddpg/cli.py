@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from mddpg.schema import ConfigError, did_you_mean
+from mddpg.schema import first_line as _first_line
 
 __all__ = ["format_hydra_error", "hydra_app"]
 
@@ -61,8 +62,6 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
 
 def _missing_option(exc: Any) -> str:
     """A group option or table name that does not exist, with the ones that do."""
-    import sys
-
     missing = str(exc.missing_cfg_file)
     group, _, name = missing.rpartition("/")
     options = [str(o) for o in (exc.options or [])]
@@ -155,12 +154,6 @@ def _cause_of(exc: BaseException, kind: type) -> Any:
     return None
 
 
-def _first_line(text: str) -> str:
-    lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
-    out = lines[0] if lines else str(text)
-    return re.sub(r"\s+", " ", out)
-
-
 # the launcher and sweeper plugins of the extras: a module of theirs -> (what it is, the extra)
 _PLUGINS = {
     "hydra_submitit_launcher": ("hydra/launcher=submitit_slurm|submitit_local", "cluster"),
@@ -251,8 +244,6 @@ def null_group_choice(exc: ValueError) -> str | None:
     """One line for a config group set to null on the command line (``task=null``), which
     Hydra refuses with a ValueError that names neither the group nor its options; None for
     other errors."""
-    import sys
-
     from mddpg.resources import list_names
 
     if "Config group override must be a string" not in str(exc):

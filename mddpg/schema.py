@@ -34,6 +34,8 @@ __all__ = [
     "Schema",
     "allowed_list",
     "describe",
+    "exception_line",
+    "first_line",
     "did_you_mean",
     "Seed",
     "is_finite_number",
@@ -48,6 +50,18 @@ Bool = StrictBool
 Seed = Annotated[StrictInt, Field(ge=0, le=2**32 - 1)]
 
 M = TypeVar("M", bound="Schema")
+
+
+def first_line(text: object) -> str:
+    """The first non-blank line of ``text``, runs of white space as one space."""
+    lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
+    return re.sub(r"\s+", " ", lines[0] if lines else str(text))
+
+
+def exception_line(exc: BaseException) -> str:
+    """``<type>: <first line of its message>`` (the type alone for an empty message)."""
+    text = first_line(exc)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 class ConfigError(ValueError):

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from mddpg.schema import ConfigError
+from mddpg.schema import ConfigError, exception_line
 
 log = logging.getLogger("mddpg.train")
 
@@ -266,12 +266,10 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:  # a damaged file: torch, pickle and zipfile raise many kinds
-        lines = str(exc).strip().splitlines()
-        reason = type(exc).__name__ + (f": {lines[0]}" if lines else "")
         raise ResumeError(
             str(path),
             "",
-            f"cannot be read ({reason}); allowed: a {path.name} as mddpg-train "
+            f"cannot be read ({exception_line(exc)}); allowed: a {path.name} as mddpg-train "
             "writes it (a damaged or cut copy cannot be resumed or evaluated: copy the run "
             "folder again, or start a new run)",
         ) from None

@@ -47,6 +47,7 @@ from mddpg.runs.files import (
 )
 from mddpg.runs.lockstep import Lockstep, lockstep_train_loop
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule
+from mddpg.schema import exception_line
 
 log = logging.getLogger("mddpg.train")
 
@@ -87,11 +88,6 @@ def is_parallel_run(folder: Path) -> bool:
     return (Path(folder) / MARKER).is_file()
 
 
-def _first_line(exc: BaseException) -> str:
-    lines = str(exc).strip().splitlines()
-    return lines[0] if lines else ""
-
-
 def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The base config (``seed`` the first seed, ``train.parallel_seeds`` S) and the S seeds'
     checkpoints of a parallel run folder, for ``train_parallel(cfg, folder, ...,
@@ -106,7 +102,7 @@ def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         raise ResumeError(
             str(folder / MARKER),
             "seeds",
-            f"cannot be read ({type(exc).__name__}: {_first_line(exc)}); allowed: the file as "
+            f"cannot be read ({exception_line(exc)}); allowed: the file as "
             "mddpg-train wrote it (seeds: a list of the run's seeds), or resume= one seed folder",
         ) from None
     if not seeds:
