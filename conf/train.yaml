@@ -82,6 +82,9 @@ hydra:
   output_subdir: ${mddpg_output_subdir:${resume},${hydra.runtime.output_dir},${hydra.mode}}
                              # .hydra, or .hydra/resume_<time>; a new job into a run's folder
                              # is refused before anything is written there
+  callbacks:                 # a -m sweep into a folder holding one, or with a swept key of
+    sweep_guard:             # no values, is refused before anything is written
+      _target_: mddpg.sweep_guard.SweepGuard
   sweep:
     dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -36,6 +36,9 @@ hydra:
   run:
     dir: outputs/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
   output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # refuses a run's folder
+  callbacks:                 # a -m sweep into a folder holding one, or with a swept key of
+    sweep_guard:             # no values, is refused before anything is written
+      _target_: mddpg.sweep_guard.SweepGuard
   sweep:
     dir: multirun/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -173,12 +173,13 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
         if found:
             from mddpg.schema import ConfigError
 
+            resumable = {"checkpoint.pt", "parallel.yaml"} & set(found)  # mddpg-train's run
+            hint = f"; mddpg-train resume={folder} continues it" if resumable else ""
             raise ConfigError(
                 "command line",
                 key,
                 f"found {folder}, which holds a run already ({', '.join(found)}); allowed: a "
-                f"new folder (nothing of that run is changed; mddpg-train resume={folder} "
-                "continues it)",
+                f"new folder (nothing of that run is changed{hint})",
             )
     return ".hydra"
 

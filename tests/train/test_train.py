@@ -385,6 +385,15 @@ def test_output_subdir_refuses_a_new_job_in_a_runs_folder(tmp_path: Path) -> Non
                            r"already \(parallel.yaml\)"):  # fmt: skip
             _output_subdir(None, tmp_path, mode)
     assert _output_subdir(str(tmp_path), tmp_path, "RunMode.RUN").startswith(".hydra/resume_")
+    other = tmp_path / "sb3_run"  # metrics only (mddpg-train-sb3's): no resume= to suggest
+    other.mkdir()
+    (other / "metrics.csv").write_text("episode\n")
+    with pytest.raises(ConfigError) as refused:
+        _output_subdir(None, other, "RunMode.RUN")
+    assert refused.value.detail == (
+        f"found {other}, which holds a run already (metrics.csv); allowed: a new folder "
+        "(nothing of that run is changed)"
+    )
 
 
 @pytest.mark.parametrize(
