@@ -36,8 +36,9 @@ REQUIRED_COLUMNS = ("episode", "steps", "success", "return")
 def load_metrics(path: Path) -> dict[str, np.ndarray]:
     """Columns of a ``metrics.csv`` as float arrays (``reason`` is dropped); NaN where empty.
 
-    An unreadable or empty file, or one without the columns :data:`REQUIRED_COLUMNS`, is a
-    :class:`RunNotFoundError` naming the file.
+    An unreadable or empty file, one without the columns :data:`REQUIRED_COLUMNS`, or a cell
+    that is not a number is a :class:`RunNotFoundError` naming the file (and line and column).
+    A last line cut short (a run being written) is left out; a short line before it is not.
     """
     try:
         with Path(path).open(newline="") as fh:
@@ -54,21 +55,31 @@ def load_metrics(path: Path) -> dict[str, np.ndarray]:
             f"missing column(s) {', '.join(missing)}; allowed: a metrics.csv written by "
             f"mddpg-train (columns {', '.join(REQUIRED_COLUMNS)}, ...)",
         )
+    if rows and None in rows[-1].values():
+        rows = rows[:-1]  # a last line cut short: a run still being written (or killed there)
     if not rows:
         raise RunNotFoundError(str(path), "", "no episodes yet (the file has only its header)")
     out = {}
     for key in rows[0]:
         if key == "reason":
             continue
-        out[key] = np.array([_num(r[key]) for r in rows])
+        out[key] = np.array([_num(r[key], path, line, key) for line, r in enumerate(rows, 2)])
     return out
 
 
-def _num(text: str) -> float:
+def _num(text: str | None, path: Path, line: int, column: str) -> float:
+    """A cell as a float: NaN where empty (e.g. ``q_mean`` before the first update)."""
+    if text is None or not text.strip():
+        return math.nan
     try:
         return float(text)
-    except (TypeError, ValueError):
-        return math.nan
+    except ValueError:
+        raise RunNotFoundError(
+            str(path),
+            "",
+            f"line {line}, column {column}: found {text[:40]!r}; allowed: a number, or empty "
+            "(a metrics.csv as mddpg-train writes it)",
+        ) from None
 
 
 def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:

@@ -188,11 +188,14 @@ def load_evaluation(file: Path, start: str) -> Evaluation | str:
     if not rows:
         return f"{file.name}: no test episodes (only its header)"
     policies: dict[str, dict[str, list[float]]] = {}
-    for row in rows:
+    for line, row in enumerate(rows, 2):
         name = trained_policy(row["policy"])
         cols = policies.setdefault(name, {c: [] for c in EVAL_NUMERIC if c in columns})
         for c in cols:
-            cols[c].append(_num(row[c]))
+            value = _num(row[c])
+            if value is None:
+                return f"{file.name}: line {line}, column {c}: found {row[c][:40]!r}, not a number"
+            cols[c].append(value)
     return Evaluation(
         start,
         file,
@@ -211,8 +214,11 @@ def trained_policy(name: str) -> str:
     return name if name == "p_controller" else TRAINED
 
 
-def _num(text: str | None) -> float:
-    try:
-        return float(text) if text is not None else math.nan
-    except ValueError:
+def _num(text: str | None) -> float | None:
+    """A cell as a float, NaN where empty or missing (a line cut short), None if not a number."""
+    if text is None or not text.strip():
         return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        return None

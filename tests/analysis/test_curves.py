@@ -213,6 +213,29 @@ def test_load_metrics_refuses_a_file_that_is_not_a_run(tmp_path: Path) -> None:
         load_metrics(empty)
 
 
+def test_load_metrics_reads_empty_cells_as_nan_and_refuses_text(tmp_path: Path) -> None:
+    """Empty cells (q_mean before the first update) are NaN; a last line cut short (a run
+    being written) is left out; a cell that is not a number names its line and column."""
+    f = tmp_path / "metrics.csv"
+    head = ",".join(METRIC_COLUMNS)
+    row = {c: "1" for c in METRIC_COLUMNS}
+
+    def line(**cells: str) -> str:
+        return ",".join({**row, **cells}[c] for c in METRIC_COLUMNS)
+
+    f.write_text(f"{head}\n{line(episode='0', steps='')}\n{line(episode='1')}\n2,1\n")
+    got = load_metrics(f)
+    assert list(got["episode"]) == [0.0, 1.0]
+    assert np.isnan(got["steps"][0]) and got["steps"][1] == 1.0
+    f.write_text(f"{head}\n{line(episode='0')}\n{line(episode='1', steps='12x')}\n")
+    with pytest.raises(RunNotFoundError) as bad:
+        load_metrics(f)
+    assert str(bad.value) == (
+        f"{f}: line 3, column steps: found '12x'; allowed: a number, or empty (a metrics.csv "
+        "as mddpg-train writes it)"
+    )
+
+
 def run_app(tmp_path: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [

@@ -87,3 +87,32 @@ def test_another_learners_policy_is_the_trained_one():
         TRAINED,
         "p_controller",
     ]
+
+
+def test_a_cell_that_is_not_a_number_skips_the_run_naming_line_and_column(tmp_path: Path) -> None:
+    """An edited or damaged CSV is not read as NaN: its run is skipped, saying where."""
+    make_run(tmp_path / "ok")
+    bad_eval = make_run(tmp_path / "bad_eval")
+    file = bad_eval / "eval_episodes.csv"
+    lines = file.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[header.index("steps")] = "seventeen"
+    file.write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
+    bad_metrics = make_run(tmp_path / "bad_metrics")
+    file = bad_metrics / "metrics.csv"
+    lines = file.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[2].split(",")
+    cells[header.index("success")] = "yes"
+    file.write_text("\n".join([*lines[:2], ",".join(cells), *lines[3:]]) + "\n")
+    runs, skipped = discover([tmp_path])
+    assert [r.path.name for r in runs] == ["ok"]
+    reasons = {s.path.name: s.reason for s in skipped}
+    assert reasons["bad_eval"] == (
+        "eval_episodes.csv: line 2, column steps: found 'seventeen', not a number"
+    )
+    assert reasons["bad_metrics"] == (
+        "metrics.csv: line 3, column success: found 'yes'; allowed: a number, or empty (a "
+        "metrics.csv as mddpg-train writes it)"
+    )
