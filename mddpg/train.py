@@ -191,6 +191,7 @@ def config_sources(config_name: str = "train") -> dict[str, str]:
         "controller": group_source("rules/controller", "controller"),
         "reward_rules": group_source("rules/reward", "reward_rules"),
         "exploration_rules": group_source("rules/exploration", "exploration_rules"),
+        "robot": group_source("env", "robot"),
     }
 
 

@@ -57,25 +57,33 @@ def safety_config(robot: RobotSchema, task: Any, source: str) -> SafetyConfig:
     return validate(SafetyConfig, s, source, "robot.safety")
 
 
-def check_step_limits(safety: Any, action_map: Any, source: str) -> None:
+def check_step_limits(
+    safety: SafetyConfig, table: Any, source: str, table_source: str | None = None
+) -> None:
     """The safety layer's per-step clamp must not be tighter than the controller's: it would
-    clamp away the policy's revision (the agent could not learn to move faster)."""
+    clamp away the policy's revision (the agent could not learn to move faster). ``table``: the
+    :class:`~mddpg.control.table.ControllerTable` (None: nothing to check)."""
     from mddpg.schema import ConfigError
 
-    table = getattr(action_map, "table", None)
     if table is None:
         return
-    ours = safety.cfg.step_limit.array()
+    ours = safety.step_limit.array()
     theirs = [table.step_translation] * 3 + [table.step_rotation] * 3
     for axis, a, b in zip(("x", "y", "z", "rx", "ry", "rz"), ours, theirs, strict=True):
         if a < b - 1e-12:
             unit = "mm" if axis in ("x", "y", "z") else "deg"
+            where = f"{table_source}: " if table_source else ""
+            robot_table = "paper_robot.yaml" in str(table_source)
+            hint = "" if robot_table else (
+                ", or a controller table whose step_limit is within it (rules/controller@"
+                "controller=paper_robot, as exp=robot_task sets)"
+            )  # fmt: skip
             raise ConfigError(
                 source,
                 f"robot.safety.step_limit.{axis}",
-                f"found {a:g} {unit}, less than the controller's step_limit "
-                f"({b:g} {unit}): the revision of the P controller would be clamped away; "
-                f"allowed: a number >= {b:g}",
+                f"found {a:g} {unit}, less than the controller's step_limit ({where}"
+                f"{b:g} {unit}): the revision of the P controller would be clamped away; "
+                f"allowed: a number >= {b:g}{hint}",
             )
 
 
@@ -104,7 +112,7 @@ def env_factory(cfg: Mapping[str, Any], source: str) -> Callable[..., Any] | Non
             {k: v for k, v in robot.model_dump().items() if k in link_keys}, source, "robot"
         )
         safety = SafetyLayer(safety_config(robot, task, source))
-        check_step_limits(safety, action_map, source)
+        check_step_limits(safety.cfg, getattr(action_map, "table", None), source)
         return RobotEnv(task, action_map, reward, link, safety, robot.start)
 
     return make

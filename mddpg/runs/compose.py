@@ -196,6 +196,45 @@ def _label(sources: Mapping[str, str], key: str, default: str) -> str:
     return sources.get(key) or default
 
 
+GROUP_NODES = {  # the composed config's group nodes: the group each is chosen from
+    "task": "task",
+    "reward": "reward",
+    "exploration": "exploration",
+    "controller": "rules/controller",
+    "reward_rules": "rules/reward",
+    "exploration_rules": "rules/exploration",
+}
+
+
+def check_group_nodes(cfg: Mapping[str, Any], sources: Mapping[str, str]) -> None:
+    """A group node that is not a mapping is one :class:`ConfigError`: a group file holding a
+    list names that file (not the app's schema, which would see ``task: [...]``); a table's
+    node set to a value on the command line (``controller=authors_code``, which replaces the
+    table by a string) names the override that chooses a table instead."""
+    from mddpg.config import command_overrides, override_key
+    from mddpg.resources import list_names
+
+    given = {override_key(o).lstrip("+~"): o for o in command_overrides()}
+    for key, group in GROUP_NODES.items():
+        node = cfg.get(key)
+        if node is None or isinstance(node, Mapping):
+            continue
+        if key in given and group != key:
+            options = ", ".join(list_names(group)[:40])
+            raise ConfigError(
+                "command line",
+                key,
+                f"found {node!r}, a value in place of the {group} table; allowed: "
+                f"{group}@{key}=<name> to choose a table ({options}), or {key}.<field>=<value>",
+            )
+        what = f"a list of {len(node)}" if isinstance(node, list) else f"a single {node!r}"
+        raise ConfigError(
+            _label(sources, key, key),
+            "",
+            f"holds {what}, not a mapping; allowed: a YAML mapping (key: value)",
+        )
+
+
 def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> Tables:
     """Validate the whole composed config; raise one :class:`ConfigError` naming file and key.
 
@@ -208,6 +247,7 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     from mddpg.schema import did_you_mean
 
     sources = dict(sources or {})
+    check_group_nodes(cfg, sources)
     app = validate(TrainAppSchema, dict(cfg), _label(sources, "app", "train config"))
     kind = app.exploration.kind
     if kind not in KINDS:
@@ -232,11 +272,13 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     )
     check_parallel(cfg, _label(sources, "app", "train config"))
     if (cfg.get("env") or {}).get("kind", "sim") != "sim":
-        from mddpg.robot.config import check_robot, safety_config
+        from mddpg.robot.config import check_robot, check_step_limits, safety_config
 
-        robot = check_robot(cfg, _label(sources, "app", "train config"))
+        robot_source = _label(sources, "robot", _label(sources, "app", "train config"))
+        robot = check_robot(cfg, robot_source)
         if robot is not None:
-            safety_config(robot, task, _label(sources, "app", "train config"))
+            safety = safety_config(robot, task, robot_source)
+            check_step_limits(safety, controller, robot_source, sources.get("controller"))
     return Tables(app, task, controller, table, bounds)
 
 

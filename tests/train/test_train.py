@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -474,3 +475,56 @@ def test_a_task_file_that_cannot_be_loaded_is_one_line_naming_it(
     assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
     (line,) = result.stderr.strip().splitlines()
     assert line == f"error: {(tmp_path / 'conf' / 'task' / 'mine.yaml').resolve()}: {message}"
+
+
+def test_check_step_limits_compares_each_axis_with_the_controllers_clamp() -> None:
+    """Translation axes against the table's step_translation (mm), rotations against
+    step_rotation (deg); equal is fine, one 1e-9 below is not; no table, no check."""
+    from types import SimpleNamespace
+
+    from mddpg.robot.config import check_step_limits
+    from mddpg.robot.safety import Axes6
+
+    table = SimpleNamespace(step_translation=1.5, step_rotation=0.2)
+    ok = SimpleNamespace(step_limit=Axes6(x=1.5, y=2.0, z=1.5, rx=0.2, ry=0.3, rz=0.2))
+    check_step_limits(ok, table, "robot.yaml")
+    check_step_limits(ok, None, "robot.yaml")
+    tight = SimpleNamespace(step_limit=Axes6(x=1.5, y=1.5, z=1.5, rx=0.2, ry=0.2 - 1e-9, rz=0.2))
+    with pytest.raises(ConfigError) as err:
+        check_step_limits(tight, table, "robot.yaml", "rules/controller/mine.yaml")
+    assert err.value.source == "robot.yaml" and err.value.key == "robot.safety.step_limit.ry"
+    assert err.value.detail.startswith(
+        "found 0.2 deg, less than the controller's step_limit (rules/controller/mine.yaml: "
+        "0.2 deg): the revision of the P controller would be clamped away; allowed: a number "
+        ">= 0.2, or a controller table whose step_limit is within it"
+    )
+
+
+def test_group_nodes_that_are_not_tables_name_their_file_or_the_override(tmp_path: Path) -> None:
+    """A task file holding a list names that file; ``controller=<name>`` (which replaces the
+    table by a string) names the override that chooses a table; the robot's safety clamp
+    against the sim controller's names conf/env/robot.yaml and the controller's file, before
+    anything is printed or a robot is reached."""
+    (tmp_path / "conf" / "task").mkdir(parents=True)
+    (tmp_path / "conf" / "task" / "listed.yaml").write_text("- 1\n- 2\n")
+    cases = [
+        (["task=listed"], "error: conf/task/listed.yaml: "
+         "holds a list of 2, not a mapping; allowed: a YAML mapping (key: value)"),
+        (["controller=authors_code"], "error: command line: controller: found 'authors_code', a "
+         "value in place of the rules/controller table; allowed: rules/controller@controller="
+         "<name> to choose a table (authors_code, paper_robot, paper_sim), or controller.<field>"
+         "=<value>"),
+    ]  # fmt: skip
+    for args, line in cases:
+        result = run_cli([f"hydra.run.dir={tmp_path}/run", *args], tmp_path)
+        assert result.returncode == 1, result.stderr[-2000:]
+        assert result.stderr.strip() == line
+    robot = run_cli([f"hydra.run.dir={tmp_path}/robot", "env=robot", "robot.port=1"], tmp_path)
+    assert robot.returncode == 1 and robot.stdout == "", robot.stdout + robot.stderr[-2000:]
+    (line,) = robot.stderr.strip().splitlines()
+    assert re.fullmatch(
+        r"error: \S+/conf/env/robot\.yaml with overrides robot\.port=1: "
+        r"robot\.safety\.step_limit\.x: found 1\.5 mm, less than the controller's step_limit "
+        r"\(\S+/rules/controller/paper_sim\.yaml: 3 mm\): .*exp=robot_task sets\)",
+        line,
+    ), line
