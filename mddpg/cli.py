@@ -53,6 +53,14 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         return f"{where}: YAML error: {problem}"
     if isinstance(exc, OverrideParseException):
         return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
+    unset = re.search(r"Environment variable '([^']+)' not found", str(exc.__cause__ or exc))
+    if unset:
+        key = getattr(exc, "full_key", None) or "a key"
+        var = unset[1]
+        return (
+            f"{key}: ${{oc.env:{var}}}: the environment variable {var} is not set; allowed: set "
+            f"it, or give a default: ${{oc.env:{var},<default>}}"
+        )
     keyed = _keyed_error(exc, schema)
     if keyed is not None:
         return keyed
@@ -312,6 +320,8 @@ def hydra_app(
                 return task(cfg)
             except (ConfigError, RuleEvaluationError) as exc:  # exit here: Hydra would add a
                 raise SystemExit(f"error: {exc}") from None  # line of its own
+            except OmegaConfBaseException as exc:  # resolving the job's config (${oc.env:X})
+                raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
 
         hydra_main = hydra.main(
             version_base="1.3", config_path=str(CONF_DIR), config_name=config_name

@@ -107,6 +107,11 @@ def describe(value: object) -> str:
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, str):
+        if _is_number(value):  # quoted, or what ${oc.env:X} gives
+            return (
+                f"the text '{value}' (a number as text: unquote it; ${{oc.env:X}} gives text, "
+                "use the shell's $X, or in a YAML file ${oc.decode:${oc.env:X}})"
+            )
         return f"the text '{value}'"
     if isinstance(value, int | float):
         return f"the number {value}"
@@ -115,6 +120,14 @@ def describe(value: object) -> str:
     if isinstance(value, Sequence):
         return f"a list of {len(value)}"
     return type(value).__name__
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return bool(text.strip())
 
 
 class Schema(BaseModel):

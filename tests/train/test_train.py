@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import os
 import re
 import subprocess
 import sys
@@ -528,3 +529,27 @@ def test_group_nodes_that_are_not_tables_name_their_file_or_the_override(tmp_pat
         r"\(\S+/rules/controller/paper_sim\.yaml: 3 mm\): .*exp=robot_task sets\)",
         line,
     ), line
+
+
+def test_environment_variables_in_overrides_are_one_line(tmp_path: Path) -> None:
+    """``${oc.env:X}`` unset names the key and the variable (one line, no Hydra "Error
+    executing job" line); set, its value is text, and the schema's message says how to give
+    a number."""
+    from mddpg.schema import describe
+
+    env = {k: v for k, v in os.environ.items() if k != "MDDPG_NOT_SET"}
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={tmp_path}/run",
+         "seed=${oc.env:MDDPG_NOT_SET}"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120, env=env,
+    )  # fmt: skip
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: seed: ${oc.env:MDDPG_NOT_SET}: the environment variable MDDPG_NOT_SET is not "
+        "set; allowed: set it, or give a default: ${oc.env:MDDPG_NOT_SET,<default>}"
+    )
+    assert describe("3") == (
+        "the text '3' (a number as text: unquote it; ${oc.env:X} gives text, use the shell's $X, "
+        "or in a YAML file ${oc.decode:${oc.env:X}})"
+    )
+    assert describe("0.0.0.0") == "the text '0.0.0.0'" and describe(" ") == "the text ' '"
