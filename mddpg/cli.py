@@ -51,6 +51,10 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         where = f"{mark.name}, line {mark.line + 1}" if mark is not None else "a YAML file"
         problem = " ".join(str(p) for p in (marked.context, marked.problem) if p)
         return f"{where}: YAML error: {problem}"
+    no_group = re.fullmatch(r"Could not override '([^']+)'\. No match in the defaults list\.",
+                            _first_line(str(exc)))  # fmt: skip
+    if no_group:
+        return _not_a_group(no_group[1], schema)
     if isinstance(exc, OverrideParseException):
         return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
     unset = re.search(r"Environment variable '([^']+)' not found", str(exc.__cause__ or exc))
@@ -66,6 +70,18 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         return keyed
     line = _first_line(str(exc))  # a project check in a resolver, its type lost on the way
     return line.removeprefix(f"{ConfigError.__name__} raised while resolving interpolation: ")
+
+
+def _not_a_group(name: str, schema: Any) -> str:
+    """``mddpg-eval task=x``: a group choice that this command does not have (its config is
+    the run's, or it has no such group)."""
+    given = next((a for a in sys.argv[1:] if a.split("=", 1)[0].lstrip("+~") == name), name)
+    keys = _schema_keys(schema, name) or []
+    allowed = f"; allowed: {', '.join(keys)}" if keys else ""
+    return (
+        f"{given}: not a choice of this command ({name} is not one of its config groups: a "
+        f"command that reads a run uses the run's own {name}){allowed}" + did_you_mean(name, keys)
+    )
 
 
 def _missing_option(exc: Any) -> str:

@@ -553,3 +553,15 @@ def test_environment_variables_in_overrides_are_one_line(tmp_path: Path) -> None
         "or in a YAML file ${oc.decode:${oc.env:X}})"
     )
     assert describe("0.0.0.0") == "the text '0.0.0.0'" and describe(" ") == "the text ' '"
+
+
+def test_a_group_choice_a_command_does_not_have_is_one_line(tmp_path: Path) -> None:
+    """``mddpg-eval task=...`` (the run's own task is evaluated): Hydra's "Could not override
+    'task'. No match in the defaults list." becomes the override, why and the allowed keys."""
+    result = run_cli([f"run={tmp_path}/nope", "task=triple_peg"], tmp_path, "mddpg.evaluate")
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: task=triple_peg: not a choice of this command (task is not one of its config "
+        "groups: a command that reads a run uses the run's own task); allowed: run, episodes, "
+        "start, seed, pose, env, robot, train, eval"
+    )
