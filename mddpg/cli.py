@@ -303,6 +303,21 @@ def user_path_error(exc: OSError, allowed: str = _PATH_ALLOWED) -> str | None:
     return f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: {allowed}"
 
 
+def check_no_chdir() -> None:
+    """``hydra.job.chdir=true`` is refused: the commands read the paths of the command line
+    (``resume=``, ``init_from=``, ``run=``, ``runs=``) and the user's ``./conf``, ``./rules``
+    relative to where they were started, and write into the run's folder by its path."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if HydraConfig.initialized() and HydraConfig.get().job.get("chdir"):
+        raise ConfigError(
+            "command line",
+            "hydra.job.chdir",
+            "found true; allowed: false (paths on the command line, ./conf and ./rules are "
+            "read from where the command runs; outputs go to hydra.run.dir by its path)",
+        )
+
+
 def hydra_app(
     config_name: str, schema: Any = None
 ) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
@@ -333,6 +348,7 @@ def hydra_app(
             from mddpg.fuzzy.errors import RuleEvaluationError
 
             try:
+                check_no_chdir()
                 return task(cfg)
             except (ConfigError, RuleEvaluationError) as exc:  # exit here: Hydra would add a
                 raise SystemExit(f"error: {exc}") from None  # line of its own

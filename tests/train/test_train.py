@@ -565,3 +565,15 @@ def test_a_group_choice_a_command_does_not_have_is_one_line(tmp_path: Path) -> N
         "groups: a command that reads a run uses the run's own task); allowed: run, episodes, "
         "start, seed, pose, env, robot, train, eval"
     )
+
+
+def test_hydra_job_chdir_is_refused(tmp_path: Path) -> None:
+    """With ``hydra.job.chdir=true`` a relative ``init_from=run`` was looked up inside the new
+    run's folder ("no such folder"): refused, naming the key."""
+    result = run_cli(["hydra.job.chdir=true", "hydra.run.dir=new", "init_from=run"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: command line: hydra.job.chdir: found true; allowed: false (paths on the command "
+        "line, ./conf and ./rules are read from where the command runs; outputs go to "
+        "hydra.run.dir by its path)"
+    )
