@@ -20,7 +20,14 @@ from typing import Any
 
 from mddpg.cli import hydra_app
 from mddpg.fuzzy.errors import RuleEvaluationError
-from mddpg.runs.compose import Tables, TrainAppSchema, build, check_config, check_seed_count
+from mddpg.runs.compose import (
+    Tables,
+    TrainAppSchema,
+    build,
+    check_config,
+    check_seed_count,
+    unreachable_goal,
+)
 from mddpg.runs.files import (
     CHECKPOINT,
     METRICS,
@@ -267,6 +274,9 @@ def main(cfg: Any) -> dict[str, Any] | None:
         print(f"resuming {out_dir} at episode {resume_state['episode']}")
     print(summary)
     (out_dir / "config_summary.txt").write_text(summary + "\n")
+    unreachable = unreachable_goal(tables.task, tables.controller, sources)
+    if unreachable is not None:
+        log.warning("%s", unreachable)
     parallel = int(plain["train"].get("parallel_seeds", 1)) > 1
     try:
         if parallel:

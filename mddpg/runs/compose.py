@@ -14,6 +14,7 @@ shape is ``conf/train.yaml``::
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -233,6 +234,25 @@ def check_group_nodes(cfg: Mapping[str, Any], sources: Mapping[str, str]) -> Non
             "",
             f"holds {what}, not a mapping; allowed: a YAML mapping (key: value)",
         )
+
+
+def unreachable_goal(task: Any, controller: Any, sources: Mapping[str, str]) -> str | None:
+    """A warning when the controller's per-step clamp times the task's K_max cannot reach the
+    goal from the deepest start (``start.depth``'s upper end, or the robustness start's):
+    every episode then fails (a smoke test may mean it; a study would not). None otherwise."""
+    deepest = max(float(task.start_depth[1]), float(task.robust_depth))
+    needed = float(task.goal_depth) - deepest  # mm
+    step = float(controller.step_translation)  # mm per step, at most
+    if step * task.k_max >= needed:
+        return None
+    return (
+        f"no episode can succeed: K_max = {task.k_max} steps ({_label(sources, 'task', 'task')}) "
+        f"of at most step_limit.translation = {step:g} mm "
+        f"({_label(sources, 'controller', 'controller')}) reach {step * task.k_max:g} mm, short "
+        f"of the {needed:g} mm from the deepest start ({deepest:g} mm) to episode.goal_depth "
+        f"({float(task.goal_depth):g} mm); a step_limit.translation >= {needed / task.k_max:.3g} "
+        f"mm or an episode.k_max >= {math.ceil(needed / step)} reaches it"
+    )
 
 
 def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = None) -> Tables:

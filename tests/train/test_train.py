@@ -577,3 +577,26 @@ def test_hydra_job_chdir_is_refused(tmp_path: Path) -> None:
         "line, ./conf and ./rules are read from where the command runs; outputs go to "
         "hydra.run.dir by its path)"
     )
+
+
+def test_a_goal_out_of_reach_is_warned_with_the_numbers() -> None:
+    """dual_peg: goal 40 mm, deepest start 2 mm (start.depth [0.5, 2.0]; robustness 0.1 mm):
+    38 mm to go. K_max 50 x 3 mm = 150 mm reaches it; 12 x 3 = 36 mm does not (>= 13 steps,
+    or >= 38 / 12 = 3.17 mm per step)."""
+    from dataclasses import replace
+
+    from mddpg.control import load_controller
+    from mddpg.envs import load_task
+    from mddpg.runs.compose import unreachable_goal
+
+    task, controller = load_task("dual_peg"), load_controller("paper_sim")
+    sources = {"task": "task.yaml", "controller": "controller.yaml"}
+    assert unreachable_goal(task, controller, sources) is None
+    short = replace(task, k_max=12)
+    assert unreachable_goal(short, controller, sources) == (
+        "no episode can succeed: K_max = 12 steps (task.yaml) of at most step_limit.translation "
+        "= 3 mm (controller.yaml) reach 36 mm, short of the 38 mm from the deepest start (2 mm) "
+        "to episode.goal_depth (40 mm); a step_limit.translation >= 3.17 mm or an episode.k_max "
+        ">= 13 reaches it"
+    )
+    assert unreachable_goal(replace(task, k_max=13), controller, sources) is None
