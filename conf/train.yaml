@@ -85,6 +85,7 @@ hydra:
   callbacks:                 # a -m sweep into a folder holding one, or with a swept key of
     sweep_guard:             # no values, is refused before anything is written
       _target_: mddpg.sweep_guard.SweepGuard
+      check_job: mddpg.train.check_new_job   # each swept value checked before any job
   sweep:
     dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

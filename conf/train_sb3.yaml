@@ -39,6 +39,7 @@ hydra:
   callbacks:                 # a -m sweep into a folder holding one, or with a swept key of
     sweep_guard:             # no values, is refused before anything is written
       _target_: mddpg.sweep_guard.SweepGuard
+      check_job: mddpg.baselines.sb3.check_new_sb3_job   # each swept value checked first
   sweep:
     dir: multirun/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}

@@ -11,6 +11,7 @@ an exception of a callback into a warning and goes on, so the refusal leaves as 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -51,13 +52,82 @@ def empty_sweeps(overrides: list[str], params: dict[str, Any]) -> list[tuple[str
 
 
 class SweepGuard(Callback):
-    """``on_multirun_start``: :func:`check_sweep_folder` and no empty sweep."""
+    """``on_multirun_start``: :func:`check_sweep_folder`, no empty sweep, and (``check_job``:
+    the dotted name of a function of a job's config) every swept value's job checked."""
+
+    def __init__(self, check_job: str | None = None) -> None:
+        self.check_job = check_job
 
     def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
+        import yaml
+        from hydra.errors import HydraException
+        from omegaconf.errors import OmegaConfBaseException
+
         try:
             check_multirun(config.hydra)
+            if self.check_job:
+                from hydra.utils import get_method
+
+                check_swept_values(config, get_method(self.check_job))
         except ConfigError as exc:
             raise SystemExit(f"error: {exc}") from None
+        except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:  # a job's
+            from mddpg.cli import format_hydra_error  # composition (task=<no such option>)
+
+            raise SystemExit(f"error: {format_hydra_error(exc)}") from None
+
+
+def swept_jobs(overrides: list[str], params: dict[str, Any]) -> list[list[str]]:
+    """The jobs that try every value of every discrete sweep once: for each swept value, the
+    fixed overrides, that value, and the first value of each other sweep (an interval that a
+    tuning sweeper draws from is left at the config's value). Without a discrete sweep: []."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    given = [*overrides, *(f"{k}={v}" for k, v in params.items() if v is not None)]
+    parsed = [parser.parse_overrides([text])[0] for text in given]
+    fixed = [text for text, o in zip(given, parsed, strict=True) if not o.is_sweep_override()]
+    sweeps = [(o.get_key_element(), list(o.sweep_string_iterator()))
+              for o in parsed if o.is_sweep_override() and o.is_discrete_sweep()]  # fmt: skip
+    jobs: list[list[str]] = []
+    seen: set[frozenset[str]] = set()
+    for key, values in sweeps:
+        others = [f"{k}={v[0]}" for k, v in sweeps if k != key and v]
+        for value in values:
+            job = [*fixed, *others, f"{key}={value}"]
+            if frozenset(job) not in seen:
+                seen.add(frozenset(job))
+                jobs.append(job)
+    return jobs
+
+
+def check_swept_values(master: Any, check_job: Callable[[Any], None]) -> None:
+    """Compose each of :func:`swept_jobs` as Hydra's sweeper will and run ``check_job`` on it
+    (the app's checks before training): a mistake in any swept value is refused before the
+    first job runs, not after the others have trained. Error labels name that job's files
+    and overrides (Hydra's config is that job's while it is checked)."""
+    import copy
+
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import open_dict, read_write
+
+    hc = master.hydra
+    jobs = swept_jobs(list(hc.overrides.task), dict(hc.sweeper.get("params") or {}))
+    if not jobs:
+        return
+    loader = GlobalHydra.instance().config_loader()
+    saved = HydraConfig.instance().cfg
+    try:
+        for job in jobs:
+            cfg = loader.load_sweep_config(master, job)
+            HydraConfig.instance().set_config(cfg)
+            task_cfg = copy.deepcopy(cfg)
+            with read_write(task_cfg), open_dict(task_cfg):
+                del task_cfg["hydra"]
+            check_job(task_cfg)
+    finally:
+        HydraConfig.instance().cfg = saved
 
 
 def check_multirun(hc: Any) -> None:

@@ -158,6 +158,22 @@ def check_not_a_sweep(hc: Any) -> None:
         )
 
 
+def check_new_job(job_cfg: Any) -> None:
+    """The checks a new job's composed config (no ``hydra`` node) passes before it trains;
+    a sweep's guard runs them on each swept value up front (:mod:`mddpg.sweep_guard`). A
+    resumed job is checked by its own run (against the run's saved config)."""
+    from mddpg.config import to_plain
+    from mddpg.runs.transfer import check_transfer
+
+    plain = to_plain(job_cfg)
+    if plain.get("resume"):
+        return
+    sources = config_sources()
+    check_config(plain, sources)
+    check_seed_count(plain, sources["app"])
+    check_transfer(plain, sources["app"])
+
+
 def resume_hint(out_dir: Path) -> str:
     """How to go on after a stopped run: ``resume=<out_dir>`` from its checkpoint (the fewest
     episodes over a parallel run's seeds), or, with no checkpoint yet, the command again."""

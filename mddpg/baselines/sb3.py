@@ -322,6 +322,14 @@ def config_sources() -> dict[str, str]:
     return sources
 
 
+def check_new_sb3_job(job_cfg: Any) -> None:
+    """The checks a job's composed config (no ``hydra`` node) passes before it trains; a
+    sweep's guard runs them on each swept value up front (:mod:`mddpg.sweep_guard`)."""
+    from mddpg.config import to_plain
+
+    check_sb3_config(to_plain(job_cfg), config_sources())
+
+
 @hydra_app("train_sb3", schema=TrainSb3AppSchema)
 def main(cfg: Any) -> dict[str, Any] | None:
     """Hydra entry point of ``mddpg-train-sb3``."""

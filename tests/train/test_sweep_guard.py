@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from mddpg.schema import ConfigError
-from mddpg.sweep_guard import check_sweep_folder, empty_sweeps
+from mddpg.sweep_guard import check_sweep_folder, empty_sweeps, swept_jobs
 
 
 def test_empty_sweeps_are_found_on_the_command_line_and_in_the_sweepers_params() -> None:
@@ -66,5 +66,50 @@ def test_a_sweep_of_no_values_is_refused_before_any_folder(tmp_path: Path) -> No
     assert result.stderr.strip() == (
         "error: command line: seed: found range(0,0), a sweep of no values (no job would run); "
         "allowed: a sweep of one value or more, e.g. range(0,5) for 0..4 or 0,1,2"
+    )
+    assert not (tmp_path / "multirun").exists()
+
+
+def test_swept_jobs_try_each_value_once_with_the_first_of_the_others() -> None:
+    jobs = swept_jobs(
+        ["seed=0,1,2", "train.episodes=3", "agent.tau=interval(0.001,0.01)"],
+        {"variant": "a,b", "agent.gamma": None},
+    )
+    assert jobs == [
+        ["train.episodes=3", "variant=a", "seed=0"],
+        ["train.episodes=3", "variant=a", "seed=1"],
+        ["train.episodes=3", "variant=a", "seed=2"],
+        ["train.episodes=3", "seed=0", "variant=b"],  # (seed=0, variant=a) is tried already
+    ]
+    assert swept_jobs(["seed=3", "agent.tau=interval(0,1)"], {}) == []
+
+
+@pytest.mark.parametrize(
+    ("swept", "line"),
+    [
+        ("seed=0,abc", "error: conf/train.yaml with overrides train.episodes=2 seed=abc: seed: "
+         "found the text 'abc'; allowed: a whole number"),
+        ("task=dual_peg,tripl_peg", "error: task=tripl_peg: no such option; allowed: dual_peg, "
+         "dual_peg_authors, dual_peg_robot, quad_peg, single_peg, triple_peg (did you mean "
+         "'triple_peg'?)"),
+    ],
+)  # fmt: skip
+def test_a_bad_swept_value_is_refused_before_any_job_runs(
+    tmp_path: Path, swept: str, line: str
+) -> None:
+    """The first job (seed=0) would have trained before the second failed: the guard checks
+    every swept value's job as mddpg-train would, before the sweeper writes or launches."""
+    result = mddpg_train([swept, "train.episodes=2"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == line
+    assert not (tmp_path / "multirun").exists()
+
+
+def test_mddpg_train_sb3_checks_its_swept_values_with_its_own_schema(tmp_path: Path) -> None:
+    result = mddpg_train(["sb3.algo=td3,ppo"], tmp_path, "mddpg.baselines.sb3")
+    assert result.returncode == 1, result.stderr[-2000:]
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("error: conf/train_sb3.yaml with overrides sb3.algo=ppo: sb3.algo: "), (
+        line
     )
     assert not (tmp_path / "multirun").exists()
