@@ -78,26 +78,37 @@ class SweepGuard(Callback):
 
 
 def swept_jobs(overrides: list[str], params: dict[str, Any]) -> list[list[str]]:
-    """The jobs that try every value of every discrete sweep once: for each swept value, the
-    fixed overrides, that value, and the first value of each other sweep (an interval that a
-    tuning sweeper draws from is left at the config's value). Without a discrete sweep: []."""
+    """The jobs that try every value of every discrete sweep once: for each swept value, that
+    value and the first value of each other sweep, in the order Hydra's basic sweeper gives a
+    job its overrides (the sweeper's ``params``, then the command line's); an interval that a
+    tuning sweeper draws from is left at the config's value. Without a discrete sweep: []."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     parser = OverridesParser.create()
-    given = [*overrides, *(f"{k}={v}" for k, v in params.items() if v is not None)]
+    given = [*(f"{k}={v}" for k, v in params.items() if v is not None), *overrides]
     parsed = [parser.parse_overrides([text])[0] for text in given]
-    fixed = [text for text, o in zip(given, parsed, strict=True) if not o.is_sweep_override()]
-    sweeps = [(o.get_key_element(), list(o.sweep_string_iterator()))
-              for o in parsed if o.is_sweep_override() and o.is_discrete_sweep()]  # fmt: skip
+    values = {
+        i: list(o.sweep_string_iterator())
+        for i, o in enumerate(parsed)
+        if o.is_sweep_override() and o.is_discrete_sweep()
+    }
+    firsts = {i: v[0] for i, v in values.items() if v}
+
+    def job(chosen: dict[int, str]) -> list[str]:
+        out = []
+        for i, (text, o) in enumerate(zip(given, parsed, strict=True)):
+            if i in chosen:
+                out.append(f"{o.get_key_element()}={chosen[i]}")
+            elif not o.is_sweep_override():
+                out.append(text)
+        return out
+
     jobs: list[list[str]] = []
-    seen: set[frozenset[str]] = set()
-    for key, values in sweeps:
-        others = [f"{k}={v[0]}" for k, v in sweeps if k != key and v]
-        for value in values:
-            job = [*fixed, *others, f"{key}={value}"]
-            if frozenset(job) not in seen:
-                seen.add(frozenset(job))
-                jobs.append(job)
+    for i, vals in values.items():
+        for value in vals:
+            candidate = job({**firsts, i: value})
+            if candidate not in jobs:
+                jobs.append(candidate)
     return jobs
 
 

@@ -75,11 +75,11 @@ def test_swept_jobs_try_each_value_once_with_the_first_of_the_others() -> None:
         ["seed=0,1,2", "train.episodes=3", "agent.tau=interval(0.001,0.01)"],
         {"variant": "a,b", "agent.gamma": None},
     )
-    assert jobs == [
-        ["train.episodes=3", "variant=a", "seed=0"],
-        ["train.episodes=3", "variant=a", "seed=1"],
-        ["train.episodes=3", "variant=a", "seed=2"],
-        ["train.episodes=3", "seed=0", "variant=b"],  # (seed=0, variant=a) is tried already
+    assert jobs == [  # the sweeper's params first, then the command line, in their order
+        ["variant=a", "seed=0", "train.episodes=3"],
+        ["variant=b", "seed=0", "train.episodes=3"],
+        ["variant=a", "seed=1", "train.episodes=3"],  # (variant=a, seed=0) is tried already
+        ["variant=a", "seed=2", "train.episodes=3"],
     ]
     assert swept_jobs(["seed=3", "agent.tau=interval(0,1)"], {}) == []
 
@@ -87,7 +87,7 @@ def test_swept_jobs_try_each_value_once_with_the_first_of_the_others() -> None:
 @pytest.mark.parametrize(
     ("swept", "line"),
     [
-        ("seed=0,abc", "error: conf/train.yaml with overrides train.episodes=2 seed=abc: seed: "
+        ("seed=0,abc", "error: conf/train.yaml with overrides seed=abc train.episodes=2: seed: "
          "found the text 'abc'; allowed: a whole number"),
         ("task=dual_peg,tripl_peg", "error: task=tripl_peg: no such option; allowed: dual_peg, "
          "dual_peg_authors, dual_peg_robot, quad_peg, single_peg, triple_peg (did you mean "
