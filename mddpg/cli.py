@@ -346,6 +346,7 @@ def hydra_app(
         @functools.wraps(task)
         def checked_task(cfg: Any) -> Any:
             from mddpg.fuzzy.errors import RuleEvaluationError
+            from mddpg.runs.lock import release_runs
 
             try:
                 check_no_chdir()
@@ -354,6 +355,8 @@ def hydra_app(
                 raise SystemExit(f"error: {exc}") from None  # line of its own
             except OmegaConfBaseException as exc:  # resolving the job's config (${oc.env:X})
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+            finally:
+                release_runs()  # a launcher's worker may run another job next
 
         hydra_main = hydra.main(
             version_base="1.3", config_path=str(CONF_DIR), config_name=config_name

@@ -159,13 +159,19 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
     run's own ``.hydra/`` is kept as it was). A new job whose ``output_dir`` already holds a
     run (:data:`RUN_MARKS`) is refused here, before Hydra writes its ``.hydra/`` over the
     run's: a :class:`~mddpg.schema.ConfigError` on ``key``, what the user set to that folder
-    (``hydra.mode`` ``RUN``: hydra.run.dir, ``MULTIRUN``: hydra.sweep.dir, else as given)."""
+    (``hydra.mode`` ``RUN``: hydra.run.dir, ``MULTIRUN``: hydra.sweep.dir, else as given).
+    The folder's lock (:mod:`mddpg.runs.lock`) is taken here too, new or resumed: a folder
+    another process writes is refused."""
     import time
 
     mode = str(key).removeprefix("RunMode.")
     key = {"RUN": "hydra.run.dir", "MULTIRUN": "hydra.sweep.dir"}.get(mode, str(key))
 
+    from mddpg.runs.lock import lock_run
+
     if resume:
+        if output_dir is not None:  # a run still training elsewhere: refused
+            lock_run(Path(str(output_dir)), "resume")
         return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
     if output_dir is not None:
         folder = Path(str(output_dir))
@@ -181,6 +187,7 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
                 f"found {folder}, which holds a run already ({', '.join(found)}); allowed: a "
                 f"new folder (nothing of that run is changed{hint})",
             )
+        lock_run(folder, key)  # a run started into it a moment ago (no files yet) holds it
     return ".hydra"
 
 

@@ -173,6 +173,10 @@ def train_parallel(
         )  # fmt: skip
     cfgs = [seed_config(cfg, s) for s in seeds]
     folders = [seed_folder(out_dir, s) for s in seeds]
+    from mddpg.runs.lock import lock_run
+
+    for folder in folders:  # a seed resumed alone elsewhere (resume=<run>/seed_<k>) holds its own
+        lock_run(folder, "resume" if resume_states is not None else "hydra.run.dir")
     parts = [build(c, sources) for c in cfgs]
     starts, walls = [0] * n, [0.0] * n
     if resume_states is not None:

@@ -1,0 +1,110 @@
+"""One process per run folder: the lock, and two real trainings into one folder."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from mddpg.runs.lock import LOCK_FILE, RunInUseError, holds, lock_run, release_runs
+
+HOLD = (
+    "import sys, time; from pathlib import Path; from mddpg.runs.lock import lock_run; "
+    "lock_run(Path(sys.argv[1]), 'hydra.run.dir'); print('held', flush=True); time.sleep(60)"
+)
+
+
+def test_a_lock_held_by_another_process_is_refused_until_it_exits(tmp_path: Path) -> None:
+    folder = tmp_path / "run"
+    other = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert other.stdout is not None and other.stdout.readline().strip() == "held"
+        with pytest.raises(RunInUseError) as refused:
+            lock_run(folder, "hydra.run.dir")
+        assert refused.value.key == "hydra.run.dir"
+        assert refused.value.detail == (
+            f"found {folder.resolve()}, in use by another mddpg process (pid {other.pid}) that "
+            "writes there; allowed: a folder no running command writes (wait until it ends; "
+            "nothing of that run is changed)"
+        )
+        assert not holds(folder)
+    finally:
+        other.kill()  # as kill -9: the kernel drops the lock
+        other.wait(timeout=30)
+    lock_run(folder, "hydra.run.dir")
+    try:
+        assert holds(folder) and (folder / LOCK_FILE).read_text() == f"{os.getpid()}\n"
+        lock_run(folder, "resume")  # held by this process already: fine
+    finally:
+        release_runs()
+    assert not holds(folder)
+
+
+def _train(args: list[str], cwd: Path, **kw):
+    return subprocess.Popen(
+        [sys.executable, "-m", "mddpg.train", "train.progress=false", *args],
+        cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw,
+    )  # fmt: skip
+
+
+def test_a_run_being_trained_is_neither_resumed_nor_started_again(tmp_path: Path) -> None:
+    """While ``mddpg-train`` trains into a folder, ``resume=`` of it and a new run into it
+    are refused naming its pid, and every file it wrote stays as it was."""
+    run = tmp_path / "live"
+    live = _train([f"hydra.run.dir={run}", "train.episodes=100000"], tmp_path)
+    try:
+        deadline = time.monotonic() + 120
+        while (
+            not (run / "metrics.csv").is_file()
+            or len((run / "metrics.csv").read_text().splitlines()) < 3
+        ):
+            assert live.poll() is None and time.monotonic() < deadline, "training did not start"
+            time.sleep(0.2)
+        before = {p: p.read_bytes() for p in (run / ".hydra").iterdir()}
+        resumed = _train([f"resume={run}"], tmp_path)
+        out, err = resumed.communicate(timeout=120)
+        assert resumed.returncode == 1, err[-2000:]
+        assert err.strip() == (
+            f"error: command line: resume: found {run.resolve()}, in use by another mddpg "
+            f"process (pid {live.pid}) that writes there; allowed: a folder no running "
+            "command writes (wait until it ends; nothing of that run is changed)"
+        )
+        fresh = _train([f"hydra.run.dir={run}", "seed=7"], tmp_path)
+        out, err = fresh.communicate(timeout=120)
+        assert fresh.returncode == 1 and "which holds a run already" in err, err[-2000:]
+        assert {p: p.read_bytes() for p in (run / ".hydra").iterdir()} == before
+        assert live.poll() is None
+    finally:
+        live.send_signal(signal.SIGINT)
+        live.communicate(timeout=120)
+    assert live.returncode == 1  # "interrupted; ... resume=<run> continues ..."
+
+
+def test_a_new_run_into_a_folder_another_run_has_just_taken_is_refused(tmp_path: Path) -> None:
+    """Two runs started into one folder at once: the second finds no run files yet, but the
+    lock the first took before writing anything; no .hydra/ of the second is written."""
+    folder = tmp_path / "same"
+    first = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert first.stdout is not None and first.stdout.readline().strip() == "held"
+        second = _train([f"hydra.run.dir={folder}"], tmp_path)
+        out, err = second.communicate(timeout=120)
+        assert second.returncode == 1, err[-2000:]
+        assert err.strip() == (
+            f"error: command line: hydra.run.dir: found {folder.resolve()}, in use by another "
+            f"mddpg process (pid {first.pid}) that writes there; allowed: a folder no running "
+            "command writes (wait until it ends; nothing of that run is changed)"
+        )
+        assert not (folder / ".hydra").exists()
+    finally:
+        first.kill()
+        first.wait(timeout=30)
