@@ -34,7 +34,7 @@ from mddpg.report.tables import (
     variants_table,
     write_csv,
 )
-from mddpg.report.variants import DEFAULT_POOL, Variant, check_pool, group
+from mddpg.report.variants import DEFAULT_POOL, Variant, check_distinct, check_pool, group
 from mddpg.report.verdicts import RULE, ClaimResult, Settings, evaluate
 from mddpg.schema import ConfigError
 
@@ -96,6 +96,7 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
             ".hydra/config.yaml and their evaluation (eval_episodes.csv)",
         )
     check_pool(settings.pool, runs, settings.source)
+    check_distinct(runs, settings.source)
     variants = group(runs, settings.pool)
     verdict_settings = Settings(settings.last_n, settings.min_runs, settings.bootstrap)
     results = (

@@ -103,6 +103,28 @@ def config_hash(flat: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
+def check_distinct(runs: Sequence[Run], source: str) -> None:
+    """The same run given twice (a folder copied, or two sweeps of the same seeds and config
+    in ``runs=``) would count one seed as two independent runs: narrower intervals, and
+    ``min_runs`` met by repetition. Two runs with equal seeds and equal configs but for where
+    and how they ran (:data:`DEFAULT_POOL`'s other keys) are one ConfigError on ``runs``."""
+    from mddpg.schema import ConfigError
+
+    where = [k for k in DEFAULT_POOL if k != "seed"]
+    first: dict[tuple[Any, str], Run] = {}
+    for run in runs:
+        key = (run.seed, config_hash(identity(run.config, where)))
+        if key in first:
+            raise ConfigError(
+                source,
+                "runs",
+                f"found one run twice: {first[key].path} and {run.path} have seed {run.seed} "
+                "and the same config, so they would count as two independent runs; allowed: "
+                "each run once (leave one of the folders out of runs=)",
+            )
+        first[key] = run
+
+
 def group(runs: Sequence[Run], pool: Iterable[str] = DEFAULT_POOL) -> list[Variant]:
     """Variants of ``runs`` in order of first appearance, runs sorted by seed, labelled."""
     pool = list(pool)

@@ -116,3 +116,26 @@ def test_a_cell_that_is_not_a_number_skips_the_run_naming_line_and_column(tmp_pa
         "metrics.csv: line 3, column success: found 'yes'; allowed: a number, or empty (a "
         "metrics.csv as mddpg-train writes it)"
     )
+
+
+def test_one_run_given_twice_is_refused_but_seeds_of_a_variant_are_not(tmp_path: Path) -> None:
+    """A copied run folder (or two sweeps of the same seeds) would count one seed twice;
+    runs that differ only in where they ran (train.progress) count once each too."""
+    import shutil
+
+    from mddpg.report.variants import check_distinct
+
+    make_run(tmp_path / "a" / "0", config(seed=0))
+    make_run(tmp_path / "a" / "1", config(seed=1))
+    make_run(tmp_path / "b" / "0", config(seed=0, **{"agent.gamma": 0.9}))  # another variant
+    runs, _ = discover([tmp_path])
+    check_distinct(runs, "conf/report.yaml")
+    shutil.copytree(tmp_path / "a" / "1", tmp_path / "c" / "1")
+    runs, _ = discover([tmp_path])
+    with pytest.raises(ConfigError) as err:
+        check_distinct(runs, "conf/report.yaml")
+    assert str(err.value) == (
+        f"conf/report.yaml: runs: found one run twice: {tmp_path / 'a' / '1'} and "
+        f"{tmp_path / 'c' / '1'} have seed 1 and the same config, so they would count as two "
+        "independent runs; allowed: each run once (leave one of the folders out of runs=)"
+    )
