@@ -23,7 +23,10 @@ SWEEP_RECORD = "multirun.yaml"  # what Hydra's sweepers write at the top of hydr
 
 
 def check_sweep_folder(sweep_dir: Path) -> None:
-    """Refuse a ``hydra.sweep.dir`` that holds a sweep already (its ``multirun.yaml``)."""
+    """Refuse a ``hydra.sweep.dir`` that holds a sweep already (its ``multirun.yaml``) or is a
+    run's folder (its jobs would be written inside the run)."""
+    from mddpg.config import RUN_MARKS
+
     if (sweep_dir / SWEEP_RECORD).is_file():
         raise ConfigError(
             "command line",
@@ -31,6 +34,29 @@ def check_sweep_folder(sweep_dir: Path) -> None:
             f"found {sweep_dir}, which holds a sweep already ({SWEEP_RECORD}); allowed: a new "
             "folder (nothing of that sweep is changed)",
         )
+    found = [m for m in RUN_MARKS if (sweep_dir / m).is_file()]
+    if found:
+        raise ConfigError(
+            "command line",
+            "hydra.sweep.dir",
+            f"found {sweep_dir}, which holds a run ({', '.join(found)}); allowed: a new "
+            "folder (nothing of that run is changed)",
+        )
+
+
+def check_not_resumed(overrides: list[str]) -> None:
+    """``resume=`` in a ``-m`` sweep: a resumed run writes into its own folder, not a job's."""
+    from mddpg.config import override_key
+
+    for text in overrides:
+        if override_key(text) == "resume" and text.split("=", 1)[1] not in ("", "null"):
+            raise ConfigError(
+                "command line",
+                "resume",
+                f"found {text.split('=', 1)[1]} with -m; allowed: resume without -m, one run "
+                "at a time (mddpg-train resume=<run folder>; a parallel run's folder resumes "
+                "all its seeds)",
+            )
 
 
 def empty_sweeps(overrides: list[str], params: dict[str, Any]) -> list[tuple[str, str, str]]:
@@ -144,6 +170,7 @@ def check_swept_values(master: Any, check_job: Callable[[Any], None]) -> None:
 def check_multirun(hc: Any) -> None:
     """The checks of :class:`SweepGuard` on the composed ``hydra`` node: ConfigError."""
     check_sweep_folder(Path(str(hc.sweep.dir)))
+    check_not_resumed(list(hc.overrides.task))
     params = dict(hc.sweeper.get("params") or {})
     for source, key, value in empty_sweeps(list(hc.overrides.task), params):
         raise ConfigError(

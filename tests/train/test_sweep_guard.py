@@ -113,3 +113,18 @@ def test_mddpg_train_sb3_checks_its_swept_values_with_its_own_schema(tmp_path: P
         line
     )
     assert not (tmp_path / "multirun").exists()
+
+
+def test_a_sweep_into_a_run_or_of_resumes_is_refused(tmp_path: Path) -> None:
+    from mddpg.sweep_guard import check_not_resumed
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.csv").write_text("episode\n")
+    with pytest.raises(ConfigError, match=r"hydra.sweep.dir: found .*run, which holds a run "
+                       r"\(metrics.csv\); allowed: a new folder"):  # fmt: skip
+        check_sweep_folder(run)
+    check_not_resumed(["seed=0,1", "resume=null"])
+    with pytest.raises(ConfigError, match=r"resume: found a,b with -m; allowed: resume "
+                       "without -m, one run at a time"):  # fmt: skip
+        check_not_resumed(["resume=a,b"])
