@@ -303,6 +303,16 @@ def user_path_error(exc: OSError, allowed: str = _PATH_ALLOWED) -> str | None:
     return f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: {allowed}"
 
 
+def unknown_env_value(exc: BaseException) -> str | None:
+    """One line for an ``MDDPG_*`` environment variable set to a value the project cannot use
+    (``MDDPG_TORCH_KERNELS=foo``: a RuntimeError whose message starts with ``NAME=``); None for
+    other errors."""
+    text = str(exc)
+    if re.match(r"MDDPG_[A-Z_]+=", text) is None:
+        return None
+    return f"environment variable {_first_line(text)}"
+
+
 def check_no_chdir() -> None:
     """``hydra.job.chdir=true`` is refused: the commands read the paths of the command line
     (``resume=``, ``init_from=``, ``run=``, ``runs=``) and the user's ``./conf``, ``./rules``
@@ -355,6 +365,11 @@ def hydra_app(
                 raise SystemExit(f"error: {exc}") from None  # line of its own
             except OmegaConfBaseException as exc:  # resolving the job's config (${oc.env:X})
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+            except RuntimeError as exc:  # MDDPG_TORCH_KERNELS=foo (no Hydra "Error executing")
+                line = unknown_env_value(exc)
+                if line is None:
+                    raise
+                raise SystemExit(f"error: {line}") from None
             finally:
                 release_runs()  # a launcher's worker may run another job next
 
@@ -385,10 +400,15 @@ def hydra_app(
                     raise  # not a path of the user's: keep its traceback
                 raise SystemExit(f"error: {line}") from None
             except (RuntimeError, ImportError) as exc:
-                line = missing_plugin(exc)
+                line = missing_plugin(exc) or unknown_env_value(exc)
                 if line is None:
                     raise  # a bug: keep its traceback
                 raise SystemExit(f"error: {line}") from None
+            except KeyboardInterrupt:  # (mddpg-train says more: where its episodes are)
+                raise SystemExit(
+                    f"interrupted: {Path(sys.argv[0]).name} stopped before it finished; what it "
+                    "was writing may be incomplete (run it again)"
+                ) from None
 
         return main
 

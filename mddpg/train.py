@@ -174,6 +174,14 @@ def check_new_job(job_cfg: Any) -> None:
     check_transfer(plain, sources["app"])
 
 
+def kept_episodes(out_dir: Path) -> str:
+    """Where a stopped run's finished episodes are: its ``metrics.csv``, or each seed's of a
+    run of parallel seeds."""
+    if (out_dir / METRICS).is_file() or not (out_dir / "parallel.yaml").is_file():
+        return f"{out_dir / METRICS} has every finished episode"
+    return f"{out_dir}/seed_*/{METRICS} have every finished episode"
+
+
 def resume_hint(out_dir: Path) -> str:
     """How to go on after a stopped run: ``resume=<out_dir>`` from its checkpoint (the fewest
     episodes over a parallel run's seeds), or, with no checkpoint yet, the command again."""
@@ -300,15 +308,13 @@ def main(cfg: Any) -> dict[str, Any] | None:
         else:
             summary = train(plain, out_dir, sources, resume_state)
     except KeyboardInterrupt:
-        raise SystemExit(
-            f"interrupted; {out_dir / METRICS} has every finished episode; {resume_hint(out_dir)}"
-        ) from None
+        raise SystemExit(f"interrupted; {kept_episodes(out_dir)}; {resume_hint(out_dir)}") from None
     except FloatingPointError as exc:
         raise SystemExit(f"error: {exc}") from None
     except RuleEvaluationError as exc:  # a rule table that does not cover what training met
         raise SystemExit(
-            f"error: {exc}\nfound while training: {out_dir / METRICS} has every finished "
-            "episode; fix the table (a copy in ./rules/, see mddpg-init) and start a new run"
+            f"error: {exc}\nfound while training: {kept_episodes(out_dir)}; fix the table (a "
+            "copy in ./rules/, see mddpg-init) and start a new run"
         ) from None
     except RuntimeError as exc:  # the robot: a link that could not recover, a failed search
         from mddpg.robot.env import SearchFailed
@@ -319,7 +325,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
             raise
         raise SystemExit(
             f"error: {type(exc).__name__}: {exc}\nthe robot was stopped where it failed; "
-            f"{out_dir / METRICS} has every finished episode; {resume_hint(out_dir)}"
+            f"{kept_episodes(out_dir)}; {resume_hint(out_dir)}"
         ) from None
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective

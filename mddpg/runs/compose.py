@@ -197,6 +197,17 @@ def _label(sources: Mapping[str, str], key: str, default: str) -> str:
     return sources.get(key) or default
 
 
+def check_env_values() -> None:
+    """The project's environment variables that choose an implementation, checked before a run
+    builds anything (a RuntimeError naming the variable and its allowed values), also where
+    this run would not read them (``MDDPG_MOUNT_SOLVER`` on a rigid task)."""
+    from mddpg.agent.kernels import default_kernels
+    from mddpg.envs.compliance import mount_solver_kind
+
+    default_kernels()
+    mount_solver_kind()
+
+
 GROUP_NODES = {  # the composed config's group nodes: the group each is chosen from
     "task": "task",
     "reward": "reward",
@@ -267,6 +278,7 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     from mddpg.schema import did_you_mean
 
     sources = dict(sources or {})
+    check_env_values()
     check_group_nodes(cfg, sources)
     app = validate(TrainAppSchema, dict(cfg), _label(sources, "app", "train config"))
     kind = app.exploration.kind

@@ -224,6 +224,14 @@ def run_folder(value: Any, source: str, key: str) -> Path:
     if not value:
         raise ResumeError(source, key, "missing; give the run folder, e.g. outputs/train/<time>")
     folder = Path(str(value))
+    if folder.is_file():
+        hint = f"its folder, {key or source}={folder.parent}" if folder.parent.is_dir() else ""
+        raise ResumeError(
+            source,
+            key,
+            f"found '{value}', a file; allowed: a run folder written by mddpg-train"
+            + (f" ({hint})" if (folder.parent / CHECKPOINT).is_file() else ""),
+        )
     if not (folder / CHECKPOINT).is_file() and (folder / "parallel.yaml").is_file():
         import yaml
 

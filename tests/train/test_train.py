@@ -600,3 +600,55 @@ def test_a_goal_out_of_reach_is_warned_with_the_numbers() -> None:
         ">= 13 reaches it"
     )
     assert unreachable_goal(replace(task, k_max=13), controller, sources) is None
+
+
+def test_stopped_runs_say_where_their_episodes_are(tmp_path: Path) -> None:
+    from mddpg.train import kept_episodes
+
+    assert kept_episodes(tmp_path) == f"{tmp_path / 'metrics.csv'} has every finished episode"
+    (tmp_path / "parallel.yaml").write_text("seeds: [0, 1]\n")  # seeds in lockstep
+    assert kept_episodes(tmp_path) == f"{tmp_path}/seed_*/metrics.csv have every finished episode"
+
+
+def test_a_file_given_for_a_run_folder_names_the_folder(tmp_path: Path) -> None:
+    from mddpg.runs.files import ResumeError, run_folder
+
+    (tmp_path / "checkpoint.pt").write_bytes(b"")
+    with pytest.raises(ResumeError) as err:
+        run_folder(tmp_path / "checkpoint.pt", "resume", "")
+    assert str(err.value) == (
+        f"resume: found '{tmp_path / 'checkpoint.pt'}', a file; allowed: a run folder written "
+        f"by mddpg-train (its folder, resume={tmp_path})"
+    )
+
+
+def test_unknown_environment_values_and_ctrl_c_are_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from mddpg.cli import hydra_app, unknown_env_value
+
+    assert unknown_env_value(RuntimeError("MDDPG_MOUNT_SOLVER='x'; allowed: numpy")) == (
+        "environment variable MDDPG_MOUNT_SOLVER='x'; allowed: numpy"
+    )
+    assert unknown_env_value(RuntimeError("a bug")) is None
+    env = {**os.environ, "MDDPG_TORCH_KERNELS": "fast"}
+    result = subprocess.run(
+        [sys.executable, "-m", "mddpg.train", f"hydra.run.dir={tmp_path}/run"],
+        capture_output=True, text=True, cwd=tmp_path, timeout=120, env=env,
+    )  # fmt: skip
+    assert result.returncode == 1 and result.stdout == "", result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: environment variable MDDPG_TORCH_KERNELS='fast'; allowed: internal, public "
+        "(or unset)"
+    )
+
+    def interrupted(cfg: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sys, "argv", ["mddpg-plot-rules", f"hydra.run.dir={tmp_path}/o"])
+    with pytest.raises(SystemExit) as stop:
+        hydra_app("plot_rules")(interrupted)()
+    assert stop.value.code == (
+        "interrupted: mddpg-plot-rules stopped before it finished; what it was writing may be "
+        "incomplete (run it again)"
+    )
