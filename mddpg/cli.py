@@ -55,8 +55,23 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
                             _first_line(str(exc)))  # fmt: skip
     if no_group:
         return _not_a_group(no_group[1], schema)
+    appended = re.search(r"Could not append to config\. An item is already at '([^']+)'", str(exc))
+    if appended:
+        key = appended[1]
+        given = next((a for a in sys.argv[1:] if a.startswith(f"+{key}=")), f"+{key}=...")
+        value = given.split("=", 1)[1]
+        return (
+            f"{given}: {key} is in the config already ('+' adds a key the config lacks); "
+            f"allowed: {key}={value} to change it (or ++{key}={value}: set or add)"
+        )
     if isinstance(exc, OverrideParseException):
-        return f"override '{exc.override}' does not parse: {_first_line(exc.message)}"
+        hint = ""
+        if "LexerNoViableAlt" in exc.message or "mismatched input" in exc.message:
+            hint = (
+                " (quote a value with characters other than letters, digits and _-./: "
+                "key='...', in the shell \"key='...'\")"
+            )
+        return f"override '{exc.override}' does not parse: {_first_line(exc.message)}{hint}"
     unset = re.search(r"Environment variable '([^']+)' not found", str(exc.__cause__ or exc))
     if unset:
         key = getattr(exc, "full_key", None) or "a key"

@@ -652,3 +652,18 @@ def test_unknown_environment_values_and_ctrl_c_are_one_line(
         "interrupted: mddpg-plot-rules stopped before it finished; what it was writing may be "
         "incomplete (run it again)"
     )
+
+
+def test_hydra_override_mistakes_say_what_is_allowed(tmp_path: Path) -> None:
+    appended = run_cli([f"hydra.run.dir={tmp_path}/a", "+agent.gamma=0.5"], tmp_path)
+    assert appended.returncode == 1
+    assert appended.stderr.strip() == (
+        "error: +agent.gamma=0.5: agent.gamma is in the config already ('+' adds a key the "
+        "config lacks); allowed: agent.gamma=0.5 to change it (or ++agent.gamma=0.5: set or add)"
+    )
+    unquoted = run_cli([f"hydra.run.dir={tmp_path}/b", "task.description=ü"], tmp_path)
+    assert unquoted.returncode == 1
+    assert unquoted.stderr.strip().endswith(
+        "(quote a value with characters other than letters, digits and _-./: key='...', in the "
+        "shell \"key='...'\")"
+    ), unquoted.stderr
