@@ -18,5 +18,6 @@ seed: 12345
 hydra:
   job:
     chdir: false
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
     dir: ${mddpg_eval_dir:${run}}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}   # inside the run

@@ -7,5 +7,6 @@ each: true          # also one panel figure per run
 hydra:
   job:
     chdir: false
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
     dir: outputs/plot_curves/${now:%Y-%m-%d_%H-%M-%S-%f}

@@ -15,5 +15,6 @@ out: episode.png          # a file name ending in .png, written into the Hydra r
 hydra:
   job:
     chdir: false
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
     dir: outputs/plot_episode/${now:%Y-%m-%d_%H-%M-%S-%f}

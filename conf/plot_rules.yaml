@@ -18,6 +18,7 @@ plot:
 hydra:
   job:
     chdir: false
+  output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
     dir: outputs/plot_rules/${now:%Y-%m-%d_%H-%M-%S-%f}
   sweep:

@@ -152,6 +152,7 @@ def _eval_dir(run: Any) -> str:
 
 
 RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make a folder a run
+REPORT_MARKS = ("report.md", "index.html")  # what mddpg-report writes
 
 
 def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str:
@@ -186,6 +187,16 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
                 key,
                 f"found {folder}, which holds a run already ({', '.join(found)}); allowed: a "
                 f"new folder (nothing of that run is changed{hint})",
+            )
+        reports = [m for m in REPORT_MARKS if (folder / m).is_file()]
+        if reports:
+            from mddpg.schema import ConfigError
+
+            raise ConfigError(
+                "command line",
+                key,
+                f"found {folder}, which holds a report already ({', '.join(reports)}); "
+                "allowed: a new folder (nothing of that report is changed)",
             )
         lock_run(folder, key)  # a run started into it a moment ago (no files yet) holds it
     return ".hydra"

@@ -667,3 +667,34 @@ def test_hydra_override_mistakes_say_what_is_allowed(tmp_path: Path) -> None:
         "(quote a value with characters other than letters, digits and _-./: key='...', in the "
         "shell \"key='...'\")"
     ), unquoted.stderr
+
+
+def test_no_command_writes_its_folder_over_a_run_or_a_report(tmp_path: Path) -> None:
+    """``hydra.run.dir=<run>`` for mddpg-eval / -plot-* (their .hydra/config.yaml replaced the
+    run's, which the report then read), and ``mddpg-report out=<a report>`` (replaced it):
+    refused, every byte kept."""
+    run = tmp_path / "run"
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=3"], tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    report = tmp_path / "report"
+    (report).mkdir()
+    (report / "report.md").write_text("# an earlier report\n")
+    kept = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file() and p.suffix != ".log"}
+    for module, args in (
+        ("mddpg.evaluate", [f"run={run}", f"hydra.run.dir={run}"]),
+        ("mddpg.analysis.plot_episode", [f"run={run}", f"hydra.run.dir={run}"]),
+        ("mddpg.analysis.plot_curves", [f"runs=[{run}]", f"hydra.run.dir={run}"]),
+        ("mddpg.analysis.plot_rules", [f"hydra.run.dir={run}"]),
+    ):
+        result = run_cli(args, tmp_path, module)
+        assert result.returncode == 1, (module, result.stderr[-2000:])
+        assert result.stderr.strip().startswith(
+            f"error: command line: hydra.run.dir: found {run}, which holds a run already"
+        ), (module, result.stderr)
+    result = run_cli([f"runs=[{run}]", f"out={report}"], tmp_path, "mddpg.report.app")
+    assert result.returncode == 1
+    assert result.stderr.strip() == (
+        f"error: command line: out: found {report}, which holds a report already (report.md); "
+        "allowed: a new folder (nothing of that report is changed)"
+    )
+    assert {p: p.read_bytes() for p in kept} == kept
