@@ -32,6 +32,34 @@ def force_weight(f_max: Any, m_max: Any) -> np.ndarray:
     return np.maximum(np.exp(0.02 * (f - 30.0)), np.exp(0.5 * (m - 1.0)))
 
 
+WEIGHT_LIMIT = 1e8
+"""The largest force weight at the task's safety limits that training handles: beyond it the
+returns, the auto failure penalty (weight / (1 - gamma)) and the critic's squared errors
+leave float32's useful range (a weight of 6.5e12 at 60 Nm gave critic losses of 5e33; the
+shipped tasks' limits give at most exp(14.5) = 2e6, dual_peg_authors' 30 Nm)."""
+
+
+def limits_out_of_range(max_force: float, max_moment: float) -> tuple[str, str] | None:
+    """``(key, why)`` when the time-and-force reward cannot train at these safety limits (N,
+    Nm), else None:
+    its weight there, ``max(exp(0.02 (F - 30)), exp(0.5 (M - 1)))`` (taken in logs, so no
+    overflow), above :data:`WEIGHT_LIMIT`."""
+    log_f, log_m = 0.02 * (max_force - 30.0), 0.5 * (max_moment - 1.0)
+    if max(log_f, log_m) <= math.log(WEIGHT_LIMIT):
+        return None
+    which = "max_moment" if log_m >= log_f else "max_force"
+    value, unit = (max_moment, "Nm") if which == "max_moment" else (max_force, "N")
+    top_f = 30.0 + math.log(WEIGHT_LIMIT) / 0.02
+    top_m = 1.0 + math.log(WEIGHT_LIMIT) / 0.5
+    return (
+        f"episode.{which}",
+        f"found {value:g} {unit}: the time_force reward's weight there, "
+        f"exp({max(log_f, log_m):.4g}), is beyond the {WEIGHT_LIMIT:g} training handles in "
+        f"float32; allowed with reward=time_force: max_force <= {math.floor(top_f)} N and "
+        f"max_moment <= {math.floor(top_m * 10) / 10:g} Nm (or reward=time / fuzzy)",
+    )
+
+
 class TimeReward(StepReward):
     """Accurate reward, assembly time only."""
 

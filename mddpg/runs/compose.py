@@ -292,6 +292,12 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
 
     parse_reward_group(cfg["reward"], _label(sources, "reward", "reward"))
     task = load_task(cfg["task"], source=_label(sources, "task", "task"))
+    if cfg["reward"].get("kind") == "time_force":
+        from mddpg.rewards.accurate import limits_out_of_range
+
+        wrong = limits_out_of_range(task.max_force, task.max_moment)
+        if wrong is not None:
+            raise ConfigError(_label(sources, "task", "task"), *wrong)
     task.check_pose(app.eval.pose, _label(sources, "app", "train config"), "eval.pose")
     controller = load_controller(cfg["controller"], source=_label(sources, "controller", None))
     table = None

@@ -121,3 +121,22 @@ def test_step_part_recovers_the_per_step_term(bonus: bool, penalty: float) -> No
         assert part == pytest.approx(
             float(rew.at(s.depth, s.dz, s.f_max, s.m_max, 40.0)[0]), abs=1e-12
         )
+
+
+def test_time_force_limits_beyond_float32_training_are_named() -> None:
+    """ln(1e8) = 18.4207: max_force <= 30 + 18.4207 / 0.02 = 951.0 N, max_moment <= 1 +
+    18.4207 / 0.5 = 37.84 Nm; the shipped limits (at most 30 Nm: weight exp(14.5)) pass."""
+    from mddpg.rewards.accurate import limits_out_of_range
+
+    assert limits_out_of_range(80.0, 5.0) is None and limits_out_of_range(951.0, 37.8) is None
+    assert limits_out_of_range(100.0, 30.0) is None  # dual_peg_authors
+    assert limits_out_of_range(952.0, 1.0) is not None
+    key, why = limits_out_of_range(30.0, 60.0)
+    assert key == "episode.max_moment"
+    assert why == (
+        "found 60 Nm: the time_force reward's weight there, exp(29.5), is beyond the 1e+08 "
+        "training handles in float32; allowed with reward=time_force: max_force <= 951 N and "
+        "max_moment <= 37.8 Nm (or reward=time / fuzzy)"
+    )
+    key, why = limits_out_of_range(1e5, 5.0)  # exp(1999.4) would overflow: taken in logs
+    assert key == "episode.max_force" and why.startswith("found 100000 N: ")
