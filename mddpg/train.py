@@ -182,12 +182,35 @@ def kept_episodes(out_dir: Path) -> str:
     return f"{out_dir}/seed_*/{METRICS} have every finished episode"
 
 
+NOTHING_KEPT = "no episode had ended, so nothing was kept"
+
+
+def forget_empty_run(out_dir: Path) -> bool:
+    """After a run stopped before its first episode ended (a robot not reachable, Ctrl-C at
+    the start): remove the files that mark ``out_dir`` as a run (header-only ``metrics.csv``
+    files, a parallel run's ``parallel.yaml``) so that the same command can use the folder
+    again. Only when no checkpoint exists and no metrics file has a row; True if so."""
+    if (out_dir / CHECKPOINT).is_file() or any(out_dir.glob(f"seed_*/{CHECKPOINT}")):
+        return False
+    metrics = [f for f in (out_dir / METRICS, *out_dir.glob(f"seed_*/{METRICS}")) if f.is_file()]
+    try:
+        if any(len(f.read_text().splitlines()) > 1 for f in metrics):
+            return False
+        for f in [*metrics, out_dir / "parallel.yaml"]:
+            f.unlink(missing_ok=True)
+    except OSError:
+        return False
+    return True
+
+
 def resume_hint(out_dir: Path) -> str:
     """How to go on after a stopped run: ``resume=<out_dir>`` from its checkpoint (the fewest
     episodes over a parallel run's seeds), or, with no checkpoint yet, the command again."""
     files = [out_dir / CHECKPOINT] if (out_dir / CHECKPOINT).is_file() else []
     files = files or sorted(out_dir.glob(f"seed_*/{CHECKPOINT}"))
     if not files:
+        if forget_empty_run(out_dir):
+            return f"{NOTHING_KEPT}: the same command starts the run again (also into {out_dir})"
         return (
             f"no episode was checkpointed yet, so there is nothing to resume: run the command "
             f"again with another hydra.run.dir ({out_dir} keeps what was written)"
@@ -323,10 +346,10 @@ def main(cfg: Any) -> dict[str, Any] | None:
 
         if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
             raise
-        raise SystemExit(
-            f"error: {type(exc).__name__}: {exc}\nthe robot was stopped where it failed; "
-            f"{kept_episodes(out_dir)}; {resume_hint(out_dir)}"
-        ) from None
+        hint = resume_hint(out_dir)
+        if not hint.startswith(NOTHING_KEPT):
+            hint = f"the robot was stopped where it failed; {kept_episodes(out_dir)}; {hint}"
+        raise SystemExit(f"error: {type(exc).__name__}: {exc}\n{hint}") from None
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective
 

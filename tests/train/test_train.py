@@ -366,7 +366,19 @@ def test_resume_hint_names_the_checkpoint_or_says_there_is_none(tmp_path: Path) 
     from mddpg.runs.files import save_checkpoint
     from mddpg.train import resume_hint
 
-    assert "no episode was checkpointed yet, so there is nothing to resume" in resume_hint(tmp_path)
+    stopped = tmp_path / "stopped"  # before its first episode ended: made reusable
+    (stopped / "seed_0").mkdir(parents=True)
+    (stopped / "seed_0" / "metrics.csv").write_text("episode,steps\n")
+    (stopped / "parallel.yaml").write_text("seeds: [0]\n")
+    (stopped / "config_summary.txt").write_text("x\n")
+    assert resume_hint(stopped) == (
+        f"no episode had ended, so nothing was kept: the same command starts the run again "
+        f"(also into {stopped})"
+    )
+    assert sorted(p.name for p in stopped.rglob("*")) == ["config_summary.txt", "seed_0"]
+    (stopped / "metrics.csv").write_text("episode,steps\n0,17\n")  # a row: kept, as it is
+    assert "no episode was checkpointed yet, so there is nothing to resume" in resume_hint(stopped)
+    assert (stopped / "metrics.csv").read_text() == "episode,steps\n0,17\n"
     for k, episode in ((0, 30), (1, 20)):
         (tmp_path / f"seed_{k}").mkdir()
         save_checkpoint(tmp_path / f"seed_{k}" / CHECKPOINT, {"episode": episode})
