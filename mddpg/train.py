@@ -174,6 +174,24 @@ def check_new_job(job_cfg: Any) -> None:
     check_transfer(plain, sources["app"])
 
 
+def task_name_mismatch(name: str, choice: str | None) -> str | None:
+    """A warning when a task file's ``name`` is not its option's name (a copy of dual_peg.yaml
+    that keeps ``name: dual_peg``): the report and its claims tell tasks apart by name, so the
+    edited task would count as the original. None when they agree, for a path choice, or when
+    ``task.name`` is set on the command line."""
+    if not choice or choice.endswith((".yaml", ".yml")) or name == choice:
+        return None
+    from mddpg.config import command_overrides, group_source, override_key
+
+    if any(override_key(o) == "task.name" for o in command_overrides()):
+        return None
+    return (
+        f"{group_source('task')}: name: found '{name}' for the option task={choice}; "
+        f"mddpg-report and its claims tell tasks apart by name, so this task counts as "
+        f"'{name}': set name: {choice} in the file (or give task.name=<name>)"
+    )
+
+
 def kept_episodes(out_dir: Path) -> str:
     """Where a stopped run's finished episodes are: its ``metrics.csv``, or each seed's of a
     run of parallel seeds."""
@@ -321,9 +339,12 @@ def main(cfg: Any) -> dict[str, Any] | None:
         print(f"resuming {out_dir} at episode {resume_state['episode']}")
     print(summary)
     (out_dir / "config_summary.txt").write_text(summary + "\n")
-    unreachable = unreachable_goal(tables.task, tables.controller, sources)
-    if unreachable is not None:
-        log.warning("%s", unreachable)
+    for warning in (
+        unreachable_goal(tables.task, tables.controller, sources),
+        task_name_mismatch(tables.task.name, hc.runtime.choices.get("task")),
+    ):
+        if warning is not None:
+            log.warning("%s", warning)
     parallel = int(plain["train"].get("parallel_seeds", 1)) > 1
     try:
         if parallel:

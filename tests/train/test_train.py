@@ -710,3 +710,15 @@ def test_no_command_writes_its_folder_over_a_run_or_a_report(tmp_path: Path) -> 
         "allowed: a new folder (nothing of that report is changed)"
     )
     assert {p: p.read_bytes() for p in kept} == kept
+
+
+def test_a_copied_task_file_keeping_the_originals_name_is_warned() -> None:
+    from mddpg.train import task_name_mismatch
+
+    assert task_name_mismatch("dual_peg", "dual_peg") is None
+    assert task_name_mismatch("dual_peg", "/tmp/some/task.yaml") is None  # a path: no option
+    assert task_name_mismatch("dual_peg", "my_task") == (
+        "<task>: name: found 'dual_peg' for the option task=my_task; mddpg-report and its claims "
+        "tell tasks apart by name, so this task counts as 'dual_peg': set name: my_task in the "
+        "file (or give task.name=<name>)"
+    )
