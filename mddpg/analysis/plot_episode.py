@@ -50,6 +50,9 @@ class PlotEpisodeAppSchema(Schema):
                 f"found {describe(self.pose)}; allowed: null or 6 numbers "
                 "[Px, Py, Pz, Ox, Oy, Oz] (mm, deg)",
             )
+        from mddpg.runs.compose import check_start_pose
+
+        check_start_pose(self)  # start=exact needs a pose, a pose needs start=exact
         if Path(self.out).name != self.out or not self.out.endswith(".png"):
             raise Invalid(
                 "out",

@@ -100,6 +100,15 @@ def test_refuse_run_overrides() -> None:
             {"pose": [0, 0, 1]},
             "pose: found a list of 3; allowed: null or 6 numbers [Px, Py, Pz, Ox, Oy, Oz]",
         ),
+        (
+            {"start": "exact"},
+            "pose: found None; allowed: 6 numbers [Px, Py, Pz, Ox, Oy, Oz] "
+            "(mm, deg) when start is 'exact'",
+        ),
+        (
+            {"pose": [0, 0, -5, 0, 0, 0]},
+            "pose: found [0, 0, -5, 0, 0, 0] with start 'random'; allowed: null, or start=exact",
+        ),
         ({"seed": -1}, "seed: found the number -1; allowed: a number >= 0"),
         ({"controler": "x"}, "controler: unknown key; allowed: task, controller, start"),
     ],
