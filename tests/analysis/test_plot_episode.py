@@ -107,7 +107,8 @@ def test_refuse_run_overrides() -> None:
         ),
         (
             {"pose": [0, 0, -5, 0, 0, 0]},
-            "pose: found [0.0, 0.0, -5.0, 0.0, 0.0, 0.0] with start 'random'; allowed: null, or start=exact",
+            "pose: found [0.0, 0.0, -5.0, 0.0, 0.0, 0.0] with start 'random'; allowed: null, "
+            "or start=exact",
         ),
         ({"seed": -1}, "seed: found the number -1; allowed: a number >= 0"),
         ({"controler": "x"}, "controler: unknown key; allowed: task, controller, start"),
