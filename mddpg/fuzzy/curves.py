@@ -45,6 +45,18 @@ def _skfuzzy_membership() -> ModuleType:
     return membership
 
 
+_SIGMA_MIN = math.sqrt(sys.float_info.min / 2.0)  # below it 2 sigma^2 is not a normal float
+
+
+def _sigma_problem(**sigmas: float) -> str | None:
+    """Why Gaussian widths cannot be used (not > 0, or so small that 2 sigma^2 underflows)."""
+    bad = {k: v for k, v in sigmas.items() if not v >= _SIGMA_MIN}
+    if not bad:
+        return None
+    found = ", ".join(f"{k} = {v:g}" for k, v in sigmas.items())
+    return f"found {found}; allowed: {' and '.join(sigmas)} >= {_SIGMA_MIN:.3g} (> 0)"
+
+
 def _gauss(x: float, mean: float, sigma: float) -> float:
     d = x - mean
     return math.exp(-(d * d) / (2.0 * sigma * sigma))
@@ -121,7 +133,7 @@ class Gauss(Curve):
 
     @classmethod
     def problem(cls, p: list[float]) -> str | None:
-        return None if p[1] > 0 else f"found sigma = {p[1]:g}; allowed: sigma > 0"
+        return _sigma_problem(sigma=p[1])
 
     def scalar(self, x: float) -> float:
         return _gauss(x, self.mean, self.sigma)
@@ -152,8 +164,9 @@ class Gauss2(Curve):
 
     @classmethod
     def problem(cls, p: list[float]) -> str | None:
-        if p[1] <= 0 or p[3] <= 0:
-            return f"found sigma1 = {p[1]:g}, sigma2 = {p[3]:g}; allowed: both > 0"
+        wrong = _sigma_problem(sigma1=p[1], sigma2=p[3])
+        if wrong is not None:
+            return wrong
         if p[0] > p[2]:
             return f"found mean1 = {p[0]:g} > mean2 = {p[2]:g}; allowed: mean1 <= mean2"
         return None

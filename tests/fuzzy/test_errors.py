@@ -920,8 +920,9 @@ def test_a_set_whose_consequents_are_all_equal_warns() -> None:
 @pytest.mark.parametrize(
     ("shape", "key", "message"),
     [
-        ({"gauss": [5, 0]}, "gauss", "found sigma = 0; allowed: sigma > 0"),
-        ({"gauss": [5, -1]}, "gauss", "found sigma = -1; allowed: sigma > 0"),
+        ({"gauss": [5, 0]}, "gauss", "found sigma = 0; allowed: sigma >= 1.05e-154 (> 0)"),
+        ({"gauss": [5, -1]}, "gauss", "found sigma = -1; allowed: sigma >= 1.05e-154 (> 0)"),
+        ({"gauss": [5, 1e-170]}, "gauss", "found sigma = 1e-170; allowed: sigma >= 1.05e-154"),
         ({"gauss": [5]}, "gauss", "found a list of 1; allowed: [mean, sigma] (finite numbers)"),
         ({"gauss": [5, "wide"]}, "gauss[1]", "found the text 'wide'; allowed: a finite number"),
         (
@@ -929,7 +930,11 @@ def test_a_set_whose_consequents_are_all_equal_warns() -> None:
             "gauss2",
             "found mean1 = 6 > mean2 = 4; allowed: mean1 <= mean2",
         ),
-        ({"gauss2": [4, 1, 6, 0]}, "gauss2", "found sigma1 = 1, sigma2 = 0; allowed: both > 0"),
+        (
+            {"gauss2": [4, 1, 6, 0]},
+            "gauss2",
+            "found sigma1 = 1, sigma2 = 0; allowed: sigma1 and sigma2 >= 1.05e-154 (> 0)",
+        ),
         ({"gbell": [0, 2, 5]}, "gbell", "found width = 0, slope = 2; allowed: both > 0"),
         ({"gbell": [1, -2, 5]}, "gbell", "found width = 1, slope = -2; allowed: both > 0"),
         ({"sigmoid": [5, 0]}, "sigmoid", "found slope = 0 (a constant 0.5)"),
