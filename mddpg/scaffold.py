@@ -41,6 +41,9 @@ def init(target: Path, force: bool = False) -> list[Path]:
     if target.exists() and not target.is_dir():
         raise ValueError(f"{target} is a file, not a folder")
     files = shipped_files()
+    for folder in sorted({p for f in files for p in (target / f).parents if p != target}):
+        if target in folder.parents and folder.exists() and not folder.is_dir():
+            raise ValueError(f"{folder} is a file where a folder of copies goes")
     existing = [f for f in files if (target / f).exists()]
     if existing and not force:
         more = f" and {len(existing) - 1} more" if len(existing) > 1 else ""

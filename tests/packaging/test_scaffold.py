@@ -90,3 +90,19 @@ def test_a_folder_that_cannot_be_made_is_one_line(
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"mddpg-init: {tmp_path / 'afile' / 'sub'}")
     assert err.endswith(": Not a directory; allowed: a folder this user can create and write")
+
+
+def test_a_file_where_a_folder_goes_writes_nothing(tmp_path: Path) -> None:
+    """``conf/task`` as a file: refused before any copy (it wrote 32 files, then said "nothing
+    written"), with or without --force."""
+    from mddpg.scaffold import init
+
+    (tmp_path / "conf").mkdir()
+    (tmp_path / "conf" / "task").write_text("not a folder\n")
+    for force in (False, True):
+        with pytest.raises(ValueError, match=r"conf/task is a file where a folder of copies goes"):
+            init(tmp_path, force=force)
+        assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == [
+            "conf",
+            "conf/task",
+        ]
