@@ -88,6 +88,50 @@ def group_source(group: str, package: str | None = None) -> str:
     return label
 
 
+SETTING_GROUPS = ("variant", "exp")  # group files that set keys of other files (_global_)
+
+
+def setter_of(full_key: str) -> str | None:
+    """The file of the chosen ``variant=`` or ``exp=`` (``@package _global_``) that sets
+    ``full_key`` (a dotted path of the composed config) or a node above it, as
+    :func:`group_source` labels it; None when neither does (or outside a Hydra app). The
+    variant first: it is composed after the experiment."""
+    import yaml
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    choices = HydraConfig.get().runtime.choices
+    for group in SETTING_GROUPS:
+        choice = choices.get(group)
+        if not choice or choice == "null":
+            continue
+        try:
+            path = find_file(group, choice)
+            text = path.read_text()
+            data = yaml.safe_load(text)
+        except (ConfigNotFoundError, OSError, UnicodeDecodeError, yaml.YAMLError):
+            continue
+        if "@package _global_" not in text.split("\n", 1)[0] or not isinstance(data, dict):
+            continue
+        keys = _dotted_keys({k: v for k, v in data.items() if k not in ("defaults", "hydra")})
+        if any(full_key == k or full_key.startswith(f"{k}.") for k in keys):
+            return _source_file(group, choice)
+    return None
+
+
+def _dotted_keys(tree: dict, prefix: str = "") -> list[str]:
+    """The leaf keys of a nested mapping as dotted paths (a dotted YAML key is a path too)."""
+    out = []
+    for key, value in tree.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and value:
+            out += _dotted_keys(value, f"{path}.")
+        else:
+            out.append(path)
+    return out
+
+
 def command_overrides() -> list[str]:
     """The command-line overrides of the running Hydra app (``hydra.*`` left out); ``[]``
     outside one."""

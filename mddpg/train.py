@@ -158,6 +158,34 @@ def check_not_a_sweep(hc: Any) -> None:
         )
 
 
+# the composed config's node each error source of config_sources() labels ("": full keys)
+_NODES = {"app": "", "robot": "", "task": "task", "reward": "reward", "exploration": "exploration",
+          "controller": "controller", "reward_rules": "reward_rules",
+          "exploration_rules": "exploration_rules"}  # fmt: skip
+
+
+def blamed_on_setter(exc: ConfigError, sources: Mapping[str, str]) -> ConfigError:
+    """``exc`` naming the chosen ``exp=`` / ``variant=`` file when that file set the wrong value
+    (not the task or table file whose key it is, which holds another value); ``exc`` itself
+    when the command line set it or no such file did."""
+    from mddpg.config import command_overrides, override_key, setter_of
+
+    label = next((k for k, v in sources.items() if v == exc.source and k in _NODES), None)
+    if label is None or not exc.key:
+        return exc
+    node = _NODES[label]
+    full = f"{node}.{exc.key}" if node else exc.key
+    if any(override_key(o) in (full, *_parents(full)) for o in command_overrides()):
+        return exc
+    setter = setter_of(full)
+    return exc if setter is None else ConfigError(setter, full, exc.detail)
+
+
+def _parents(key: str) -> list[str]:
+    parts = key.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts))]
+
+
 def check_new_job(job_cfg: Any) -> None:
     """The checks a new job's composed config (no ``hydra`` node) passes before it trains;
     a sweep's guard runs them on each swept value up front (:mod:`mddpg.sweep_guard`). A
@@ -169,7 +197,10 @@ def check_new_job(job_cfg: Any) -> None:
     if plain.get("resume"):
         return
     sources = config_sources()
-    check_config(plain, sources)
+    try:
+        check_config(plain, sources)
+    except ConfigError as exc:
+        raise blamed_on_setter(exc, sources) from None
     check_seed_count(plain, sources["app"])
     check_transfer(plain, sources["app"])
 
@@ -326,7 +357,10 @@ def main(cfg: Any) -> dict[str, Any] | None:
         plain = resumed_config(saved, plain, given)
         sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
         out_dir = run_dir
-    tables = check_config(plain, sources)  # every check before anything is printed or built
+    try:
+        tables = check_config(plain, sources)  # every check before anything is printed or built
+    except ConfigError as exc:
+        raise blamed_on_setter(exc, sources) from None
     if resume_state is None:
         check_seed_count(plain, sources["app"])
     from mddpg.runs.transfer import check_transfer, transfer_note

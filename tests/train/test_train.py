@@ -722,3 +722,32 @@ def test_a_copied_task_file_keeping_the_originals_name_is_warned() -> None:
         "tell tasks apart by name, so this task counts as 'dual_peg': set name: my_task in the "
         "file (or give task.name=<name>)"
     )
+
+
+def test_a_value_set_by_an_experiment_or_variant_file_names_that_file(tmp_path: Path) -> None:
+    """Your own conf/exp or conf/variant file that sets a wrong value is named, not the
+    table or task file whose key it is (which holds a good value); a command-line value
+    still names the override."""
+    (tmp_path / "conf" / "exp").mkdir(parents=True)
+    (tmp_path / "conf" / "variant").mkdir(parents=True)
+    (tmp_path / "conf" / "exp" / "mine.yaml").write_text(
+        "# @package _global_\ncontroller:\n  b: -1\nagent: {gama: 0.9}\n"
+    )
+    (tmp_path / "conf" / "variant" / "v1.yaml").write_text(
+        "# @package _global_\ntask:\n  holes:\n    chamfer: -1\n"
+    )
+    cases = [
+        (["exp=mine"], "error: conf/exp/mine.yaml: agent.gama: unknown key; allowed: "),
+        (["exp=mine", "agent.gamma=0.9", "~agent.gama"],
+         "error: conf/exp/mine.yaml: controller.b: found the number -1; allowed: a number > 0.0"),
+        (["variant=v1"], "error: conf/variant/v1.yaml: task.holes.chamfer: found the number -1; "
+         "allowed: a number >= 0.0"),
+        (["variant=v1", "task.holes.chamfer=-2"], "error: "),
+    ]  # fmt: skip
+    for args, start in cases:
+        result = run_cli([f"hydra.run.dir={tmp_path}/run", *args], tmp_path)
+        assert result.returncode == 1, result.stderr[-2000:]
+        assert result.stderr.strip().startswith(start), (args, result.stderr)
+    assert "with overrides task.holes.chamfer=-2: holes.chamfer: found the number -2" in (
+        result.stderr
+    )
