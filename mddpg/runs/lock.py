@@ -38,7 +38,7 @@ def lock_run(folder: Path, key: str, source: str = "command line") -> None:
     fd = os.open(folder / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+    except BlockingIOError:  # EWOULDBLOCK: another process holds it
         holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
         os.close(fd)
         raise RunInUseError(
@@ -48,6 +48,9 @@ def lock_run(folder: Path, key: str, source: str = "command line") -> None:
             "there; allowed: a folder no running command writes (wait until it ends; nothing "
             "of that run is changed)",
         ) from None
+    except OSError:  # ENOLCK, EOPNOTSUPP: a file system without locks (some network mounts)
+        os.close(fd)
+        return  # nothing can be guarded there; the run goes on as before locks existed
     os.ftruncate(fd, 0)
     os.write(fd, f"{os.getpid()}\n".encode())
     _HELD[folder] = fd

@@ -108,3 +108,18 @@ def test_a_new_run_into_a_folder_another_run_has_just_taken_is_refused(tmp_path:
     finally:
         first.kill()
         first.wait(timeout=30)
+
+
+def test_a_file_system_without_locks_leaves_the_run_unguarded(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Some network mounts refuse flock (ENOLCK): the run goes on, holding nothing."""
+    import errno
+    import fcntl
+
+    def no_locks(fd: int, op: int) -> None:
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    lock_run(tmp_path / "nfs_run", "hydra.run.dir")
+    assert not holds(tmp_path / "nfs_run")
