@@ -90,9 +90,17 @@ class Invalid(ValueError):
 
 
 def did_you_mean(name: object, allowed: Iterable[str]) -> str:
-    """``" (did you mean 'x'?)"`` for the closest allowed name, or ``""``."""
-    matches = difflib.get_close_matches(str(name), [str(a) for a in allowed], n=1, cutoff=0.5)
-    return f" (did you mean '{matches[0]}'?)" if matches else ""
+    """``" (did you mean 'x'?)"`` for the closest allowed name, or ``""``; a name too short
+    for a close match that is a ``_``-separated word of allowed names (``lr``: ``actor_lr``,
+    ``critic_lr``) names those."""
+    options = [str(a) for a in allowed]
+    matches = difflib.get_close_matches(str(name), options, n=1, cutoff=0.5)
+    if matches:
+        return f" (did you mean '{matches[0]}'?)"
+    words = [a for a in options if str(name) and str(name) in a.split("_")]
+    if 0 < len(words) <= 3:
+        return " (did you mean " + " or ".join(f"'{w}'" for w in words) + "?)"
+    return ""
 
 
 def allowed_list(allowed: Iterable[Any]) -> str:

@@ -751,3 +751,12 @@ def test_a_value_set_by_an_experiment_or_variant_file_names_that_file(tmp_path: 
     assert "with overrides task.holes.chamfer=-2: holes.chamfer: found the number -2" in (
         result.stderr
     )
+
+
+def test_did_you_mean_names_the_keys_a_short_name_is_a_word_of() -> None:
+    from mddpg.schema import did_you_mean
+
+    keys = ["actor_hidden", "actor_lr", "critic_lr", "tau", "gamma"]
+    assert did_you_mean("lr", keys) == " (did you mean 'actor_lr' or 'critic_lr'?)"
+    assert did_you_mean("gama", keys) == " (did you mean 'gamma'?)"
+    assert did_you_mean("zzz", keys) == ""
