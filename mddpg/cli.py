@@ -152,8 +152,8 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
         allowed = _schema_keys(schema, key)
         if allowed:
             last = key.rsplit(".", 1)[-1]
-            return f"{key}: unknown key; allowed: {', '.join(allowed)}" + did_you_mean(
-                last, allowed
+            return f"{_app_file()}{key}: unknown key; allowed: {', '.join(allowed)}" + (
+                did_you_mean(last, allowed)
             )
         return (
             f"{key}: not in the composed config (its file does not set it); to add a key the "
@@ -167,6 +167,17 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
             "keeps the file's shape: edit a copy of the file for another shape)"
         )
     return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
+
+
+def _app_file() -> str:
+    """``"conf/<config>.yaml with overrides: "``, the running command's config (whose keys an
+    override names), as a message prefix; ``""`` before Hydra has one."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        name = getattr(_app_file, "config_name", None)
+        return f"conf/{name}.yaml: " if name else ""
+    return f"conf/{HydraConfig.get().job.config_name}.yaml: "
 
 
 # top-level keys that a group option brings into the composed config -> (the choice, its file)
@@ -395,6 +406,7 @@ def hydra_app(
         @functools.wraps(task)
         def main() -> Any:
             os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # errors reach us, not Hydra's printer
+            _app_file.config_name = config_name  # type: ignore[attr-defined]
             try:
                 listed = group_list_choice(sys.argv[1:])
                 if listed is not None:

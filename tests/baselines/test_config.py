@@ -80,7 +80,8 @@ def run_app(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
         ),
         (
             "sb3.lr=0.1",
-            "error: sb3.lr: unknown key; allowed: algo, actor_hidden, critic_hidden, "
+            "error: conf/train_sb3.yaml: sb3.lr: unknown key; allowed: algo, actor_hidden, "
+            "critic_hidden, "
             "learning_rate, batch_size, buffer_size, tau, gamma, td3, sac",
         ),
     ],
