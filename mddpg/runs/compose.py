@@ -223,10 +223,12 @@ def check_group_nodes(cfg: Mapping[str, Any], sources: Mapping[str, str]) -> Non
     list names that file (not the app's schema, which would see ``task: [...]``); a table's
     node set to a value on the command line (``controller=authors_code``, which replaces the
     table by a string) names the override that chooses a table instead."""
-    from mddpg.config import command_overrides, override_key
+    from hydra.core.hydra_config import HydraConfig
+
     from mddpg.resources import list_names
 
-    given = {override_key(o).lstrip("+~"): o for o in command_overrides()}
+    task_overrides = HydraConfig.get().overrides.task if HydraConfig.initialized() else []
+    given = {o.split("=", 1)[0].lstrip("+~") for o in task_overrides}
     for key, group in GROUP_NODES.items():
         node = cfg.get(key)
         if node is None or isinstance(node, Mapping):

@@ -89,23 +89,20 @@ def test_another_learners_policy_is_the_trained_one():
     ]
 
 
+def set_cell(file: Path, row: int, column: str, text: str) -> None:
+    """Write ``text`` into data row ``row`` (1: the first after the header) of a CSV file."""
+    lines = file.read_text().splitlines()
+    cells = lines[row].split(",")
+    cells[lines[0].split(",").index(column)] = text
+    lines[row] = ",".join(cells)
+    file.write_text("\n".join(lines) + "\n")
+
+
 def test_a_cell_that_is_not_a_number_skips_the_run_naming_line_and_column(tmp_path: Path) -> None:
     """An edited or damaged CSV is not read as NaN: its run is skipped, saying where."""
     make_run(tmp_path / "ok")
-    bad_eval = make_run(tmp_path / "bad_eval")
-    file = bad_eval / "eval_episodes.csv"
-    lines = file.read_text().splitlines()
-    header = lines[0].split(",")
-    cells = lines[1].split(",")
-    cells[header.index("steps")] = "seventeen"
-    file.write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
-    bad_metrics = make_run(tmp_path / "bad_metrics")
-    file = bad_metrics / "metrics.csv"
-    lines = file.read_text().splitlines()
-    header = lines[0].split(",")
-    cells = lines[2].split(",")
-    cells[header.index("success")] = "yes"
-    file.write_text("\n".join([*lines[:2], ",".join(cells), *lines[3:]]) + "\n")
+    set_cell(make_run(tmp_path / "bad_eval") / "eval_episodes.csv", 1, "steps", "seventeen")
+    set_cell(make_run(tmp_path / "bad_metrics") / "metrics.csv", 2, "success", "yes")
     runs, skipped = discover([tmp_path])
     assert [r.path.name for r in runs] == ["ok"]
     reasons = {s.path.name: s.reason for s in skipped}

@@ -7,6 +7,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -15,17 +17,29 @@ from mddpg.runs.lock import LOCK_FILE, RunInUseError, holds, lock_run, release_r
 
 HOLD = (
     "import sys, time; from pathlib import Path; from mddpg.runs.lock import lock_run; "
-    "lock_run(Path(sys.argv[1]), 'hydra.run.dir'); print('held', flush=True); time.sleep(60)"
+    "lock_run(Path(sys.argv[1]), 'hydra.run.dir'); time.sleep(60)"
 )
+
+
+@contextmanager
+def held_elsewhere(folder: Path) -> Iterator[subprocess.Popen]:
+    """Another process holding ``folder``'s lock (waited for at most 60 s), killed after."""
+    other = subprocess.Popen([sys.executable, "-c", HOLD, str(folder)])
+    try:
+        deadline = time.monotonic() + 60
+        lock = folder / LOCK_FILE
+        while not (lock.is_file() and lock.read_text().strip() == str(other.pid)):
+            assert other.poll() is None and time.monotonic() < deadline, "no lock taken"
+            time.sleep(0.05)
+        yield other
+    finally:
+        other.kill()  # as kill -9: the kernel drops the lock
+        other.wait(timeout=30)
 
 
 def test_a_lock_held_by_another_process_is_refused_until_it_exits(tmp_path: Path) -> None:
     folder = tmp_path / "run"
-    other = subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True
-    )
-    try:
-        assert other.stdout is not None and other.stdout.readline().strip() == "held"
+    with held_elsewhere(folder) as other:
         with pytest.raises(RunInUseError) as refused:
             lock_run(folder, "hydra.run.dir")
         assert refused.value.key == "hydra.run.dir"
@@ -35,10 +49,7 @@ def test_a_lock_held_by_another_process_is_refused_until_it_exits(tmp_path: Path
             "nothing of that run is changed)"
         )
         assert not holds(folder)
-    finally:
-        other.kill()  # as kill -9: the kernel drops the lock
-        other.wait(timeout=30)
-    lock_run(folder, "hydra.run.dir")
+    lock_run(folder, "hydra.run.dir")  # its holder was killed: free again
     try:
         assert holds(folder) and (folder / LOCK_FILE).read_text() == f"{os.getpid()}\n"
         lock_run(folder, "resume")  # held by this process already: fine
@@ -91,11 +102,7 @@ def test_a_new_run_into_a_folder_another_run_has_just_taken_is_refused(tmp_path:
     """Two runs started into one folder at once: the second finds no run files yet, but the
     lock the first took before writing anything; no .hydra/ of the second is written."""
     folder = tmp_path / "same"
-    first = subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(folder)], stdout=subprocess.PIPE, text=True
-    )
-    try:
-        assert first.stdout is not None and first.stdout.readline().strip() == "held"
+    with held_elsewhere(folder) as first:
         second = _train([f"hydra.run.dir={folder}"], tmp_path)
         out, err = second.communicate(timeout=120)
         assert second.returncode == 1, err[-2000:]
@@ -105,9 +112,6 @@ def test_a_new_run_into_a_folder_another_run_has_just_taken_is_refused(tmp_path:
             "command writes (wait until it ends; nothing of that run is changed)"
         )
         assert not (folder / ".hydra").exists()
-    finally:
-        first.kill()
-        first.wait(timeout=30)
 
 
 def test_a_file_system_without_locks_leaves_the_run_unguarded(
