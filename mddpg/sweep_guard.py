@@ -49,11 +49,12 @@ def check_not_resumed(overrides: list[str]) -> None:
     from mddpg.config import override_key
 
     for text in overrides:
-        if override_key(text) == "resume" and text.split("=", 1)[1] not in ("", "null"):
+        value = text.partition("=")[2]
+        if override_key(text) == "resume" and value not in ("", "null"):
             raise ConfigError(
                 "command line",
                 "resume",
-                f"found {text.split('=', 1)[1]} with -m; allowed: resume without -m, one run "
+                f"found {value} with -m; allowed: resume without -m, one run "
                 "at a time (mddpg-train resume=<run folder>; a parallel run's folder resumes "
                 "all its seeds)",
             )

@@ -124,7 +124,7 @@ def test_a_sweep_into_a_run_or_of_resumes_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"hydra.sweep.dir: found .*run, which holds a run "
                        r"\(metrics.csv\); allowed: a new folder"):  # fmt: skip
         check_sweep_folder(run)
-    check_not_resumed(["seed=0,1", "resume=null"])
+    check_not_resumed(["seed=0,1", "resume=null", "~resume"])
     with pytest.raises(ConfigError, match=r"resume: found a,b with -m; allowed: resume "
                        "without -m, one run at a time"):  # fmt: skip
         check_not_resumed(["resume=a,b"])
