@@ -199,6 +199,11 @@ RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make
 REPORT_MARKS = ("report.md", "index.html")  # what mddpg-report writes
 
 
+def marks_in(folder: Path, marks: Iterable[str]) -> list[str]:
+    """The files of ``marks`` that ``folder`` holds (what makes it a run, a report, ...)."""
+    return [m for m in marks if (folder / m).is_file()]
+
+
 def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str:
     """``hydra.output_subdir``: ``.hydra``, or ``.hydra/resume_<time>`` for a resumed run (the
     run's own ``.hydra/`` is kept as it was). A new job whose ``output_dir`` already holds a
@@ -220,28 +225,19 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
         return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
     if output_dir is not None:
         folder = Path(str(output_dir))
-        found = [m for m in RUN_MARKS if (folder / m).is_file()]
-        if found:
-            from mddpg.schema import ConfigError
+        for what, marks in (("run", RUN_MARKS), ("report", REPORT_MARKS)):
+            found = marks_in(folder, marks)
+            if found:
+                from mddpg.schema import ConfigError
 
-            resumable = {"checkpoint.pt", "parallel.yaml"} & set(found)  # mddpg-train's run
-            hint = f"; mddpg-train resume={folder} continues it" if resumable else ""
-            raise ConfigError(
-                "command line",
-                key,
-                f"found {folder}, which holds a run already ({', '.join(found)}); allowed: a "
-                f"new folder (nothing of that run is changed{hint})",
-            )
-        reports = [m for m in REPORT_MARKS if (folder / m).is_file()]
-        if reports:
-            from mddpg.schema import ConfigError
-
-            raise ConfigError(
-                "command line",
-                key,
-                f"found {folder}, which holds a report already ({', '.join(reports)}); "
-                "allowed: a new folder (nothing of that report is changed)",
-            )
+                resumable = {"checkpoint.pt", "parallel.yaml"} & set(found)  # mddpg-train's
+                hint = f"; mddpg-train resume={folder} continues it" if resumable else ""
+                raise ConfigError(
+                    "command line",
+                    key,
+                    f"found {folder}, which holds a {what} already ({', '.join(found)}); "
+                    f"allowed: a new folder (nothing of that {what} is changed{hint})",
+                )
         lock_run(folder, key)  # a run started into it a moment ago (no files yet) holds it
     return ".hydra"
 

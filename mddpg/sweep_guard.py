@@ -25,23 +25,18 @@ SWEEP_RECORD = "multirun.yaml"  # what Hydra's sweepers write at the top of hydr
 def check_sweep_folder(sweep_dir: Path) -> None:
     """Refuse a ``hydra.sweep.dir`` that holds a sweep already (its ``multirun.yaml``) or is a
     run's folder (its jobs would be written inside the run)."""
-    from mddpg.config import RUN_MARKS
+    from mddpg.config import RUN_MARKS, marks_in
 
-    if (sweep_dir / SWEEP_RECORD).is_file():
-        raise ConfigError(
-            "command line",
-            "hydra.sweep.dir",
-            f"found {sweep_dir}, which holds a sweep already ({SWEEP_RECORD}); allowed: a new "
-            "folder (nothing of that sweep is changed)",
-        )
-    found = [m for m in RUN_MARKS if (sweep_dir / m).is_file()]
-    if found:
-        raise ConfigError(
-            "command line",
-            "hydra.sweep.dir",
-            f"found {sweep_dir}, which holds a run ({', '.join(found)}); allowed: a new "
-            "folder (nothing of that run is changed)",
-        )
+    for what, marks in (("a sweep already", (SWEEP_RECORD,)), ("a run", RUN_MARKS)):
+        found = marks_in(sweep_dir, marks)
+        if found:
+            noun = what.split()[1]
+            raise ConfigError(
+                "command line",
+                "hydra.sweep.dir",
+                f"found {sweep_dir}, which holds {what} ({', '.join(found)}); allowed: a new "
+                f"folder (nothing of that {noun} is changed)",
+            )
 
 
 def check_not_resumed(overrides: list[str]) -> None:
@@ -60,22 +55,32 @@ def check_not_resumed(overrides: list[str]) -> None:
             )
 
 
-def empty_sweeps(overrides: list[str], params: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """``(source, key, value)`` of every discrete sweep without values, among the command
-    line's ``overrides`` and the sweeper's ``params`` (``hydra.sweeper.params``)."""
+def _parsed(overrides: list[str], params: dict[str, Any]) -> list[tuple[str, str, Any]]:
+    """``(source, text, parsed override)`` of the sweeper's ``params`` (``hydra.sweeper.params``)
+    and the command line's ``overrides``, in the order Hydra's basic sweeper gives a job its
+    overrides."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     parser = OverridesParser.create()
-    given = [("command line", o) for o in overrides]
-    given += [("hydra.sweeper.params", f"{k}={v}") for k, v in params.items() if v is not None]
-    found = []
-    for source, text in given:
-        (override,) = parser.parse_overrides([text])
-        if not (override.is_sweep_override() and override.is_discrete_sweep()):
-            continue  # a value, or an interval (a tuning sweeper draws from it)
-        if not list(override.sweep_string_iterator()):
-            found.append((source, override.get_key_element(), text.split("=", 1)[1]))
-    return found
+    given = [("hydra.sweeper.params", f"{k}={v}") for k, v in params.items() if v is not None]
+    given += [("command line", o) for o in overrides]
+    return [(source, text, parser.parse_overrides([text])[0]) for source, text in given]
+
+
+def _discrete(override: Any) -> bool:
+    """A sweep of listed values (not a value, nor an interval a tuning sweeper draws from)."""
+    return override.is_sweep_override() and override.is_discrete_sweep()
+
+
+def empty_sweeps(overrides: list[str], params: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """``(source, key, value)`` of every discrete sweep without values, among the command
+    line's ``overrides`` and the sweeper's ``params`` (``hydra.sweeper.params``)."""
+    found = [
+        (source, o.get_key_element(), text.split("=", 1)[1])
+        for source, text, o in _parsed(overrides, params)
+        if _discrete(o) and not list(o.sweep_string_iterator())
+    ]
+    return sorted(found, key=lambda f: f[0] != "command line")  # what the user typed first
 
 
 class SweepGuard(Callback):
@@ -109,21 +114,15 @@ def swept_jobs(overrides: list[str], params: dict[str, Any]) -> list[list[str]]:
     value and the first value of each other sweep, in the order Hydra's basic sweeper gives a
     job its overrides (the sweeper's ``params``, then the command line's); an interval that a
     tuning sweeper draws from is left at the config's value. Without a discrete sweep: []."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    parser = OverridesParser.create()
-    given = [*(f"{k}={v}" for k, v in params.items() if v is not None), *overrides]
-    parsed = [parser.parse_overrides([text])[0] for text in given]
+    parsed = _parsed(overrides, params)
     values = {
-        i: list(o.sweep_string_iterator())
-        for i, o in enumerate(parsed)
-        if o.is_sweep_override() and o.is_discrete_sweep()
+        i: list(o.sweep_string_iterator()) for i, (_, _, o) in enumerate(parsed) if _discrete(o)
     }
     firsts = {i: v[0] for i, v in values.items() if v}
 
     def job(chosen: dict[int, str]) -> list[str]:
         out = []
-        for i, (text, o) in enumerate(zip(given, parsed, strict=True)):
+        for i, (_, text, o) in enumerate(parsed):
             if i in chosen:
                 out.append(f"{o.get_key_element()}={chosen[i]}")
             elif not o.is_sweep_override():

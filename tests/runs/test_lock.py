@@ -65,6 +65,14 @@ def _train(args: list[str], cwd: Path, **kw):
     )  # fmt: skip
 
 
+def refusal(args: list[str], cwd: Path) -> str:
+    """The one error line of an ``mddpg-train`` that must be refused (exit code 1)."""
+    proc = _train(args, cwd)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err[-2000:]
+    return err.strip()
+
+
 def test_a_run_being_trained_is_neither_resumed_nor_started_again(tmp_path: Path) -> None:
     """While ``mddpg-train`` trains into a folder, ``resume=`` of it and a new run into it
     are refused naming its pid, and every file it wrote stays as it was."""
@@ -79,17 +87,12 @@ def test_a_run_being_trained_is_neither_resumed_nor_started_again(tmp_path: Path
             assert live.poll() is None and time.monotonic() < deadline, "training did not start"
             time.sleep(0.2)
         before = {p: p.read_bytes() for p in (run / ".hydra").iterdir()}
-        resumed = _train([f"resume={run}"], tmp_path)
-        out, err = resumed.communicate(timeout=120)
-        assert resumed.returncode == 1, err[-2000:]
-        assert err.strip() == (
+        assert refusal([f"resume={run}"], tmp_path) == (
             f"error: command line: resume: found {run.resolve()}, in use by another mddpg "
             f"process (pid {live.pid}) that writes there; allowed: a folder no running "
             "command writes (wait until it ends; nothing of that run is changed)"
         )
-        fresh = _train([f"hydra.run.dir={run}", "seed=7"], tmp_path)
-        out, err = fresh.communicate(timeout=120)
-        assert fresh.returncode == 1 and "which holds a run already" in err, err[-2000:]
+        assert "which holds a run already" in refusal([f"hydra.run.dir={run}", "seed=7"], tmp_path)
         assert {p: p.read_bytes() for p in (run / ".hydra").iterdir()} == before
         assert live.poll() is None
     finally:
@@ -103,10 +106,7 @@ def test_a_new_run_into_a_folder_another_run_has_just_taken_is_refused(tmp_path:
     lock the first took before writing anything; no .hydra/ of the second is written."""
     folder = tmp_path / "same"
     with held_elsewhere(folder) as first:
-        second = _train([f"hydra.run.dir={folder}"], tmp_path)
-        out, err = second.communicate(timeout=120)
-        assert second.returncode == 1, err[-2000:]
-        assert err.strip() == (
+        assert refusal([f"hydra.run.dir={folder}"], tmp_path) == (
             f"error: command line: hydra.run.dir: found {folder.resolve()}, in use by another "
             f"mddpg process (pid {first.pid}) that writes there; allowed: a folder no running "
             "command writes (wait until it ends; nothing of that run is changed)"
