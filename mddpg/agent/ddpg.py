@@ -380,6 +380,15 @@ class DDPG:
             "q_mean": q.detach().mean().item(),
         }
 
+    def __deepcopy__(self, memo: dict[int, Any]) -> DDPG:
+        """A new agent loaded with this one's state. (Copying the attributes would give the
+        networks parameters of their own, no longer views of the flat buffers that the soft
+        update and Adam write: the copy's targets would never move.)"""
+        other = DDPG(self.cfg, kernels=self.kernels)
+        other.load_state_dict(self.state_dict())
+        memo[id(self)] = other
+        return other
+
     def state_dict(self) -> dict[str, Any]:
         """A deep-copied snapshot of networks, targets, optimisers and the update count.
 

@@ -307,3 +307,19 @@ def test_fast_act_follows_updates_and_loads():
     other.load_state_dict(agent.state_dict())
     np.testing.assert_allclose(other.act(obs), agent.act(obs), rtol=0, atol=0)
     np.testing.assert_allclose(other.act(obs[0]), other.act_reference(obs[0]), atol=1e-6)
+
+
+@pytest.mark.parametrize("manual", [True, False], ids=["manual", "autograd"])
+def test_a_deep_copy_trains_like_the_original(manual):
+    """Catches: copy.deepcopy giving the networks parameters of their own, apart from the flat
+    buffers the soft update writes (the copy's targets then never moved)."""
+    agent = DDPG(DDPGConfig(manual_gradients=manual), seed=4)
+    agent.update(_buffer().sample(64, np.random.default_rng(0)))
+    twin = copy.deepcopy(agent)
+    target_before = twin.actor_target.state_dict()["body.0.0.weight"].clone()
+    batch = _buffer().sample(64, np.random.default_rng(1))
+    assert agent.update(batch) == twin.update(batch)
+    for net in ("actor", "critic", "actor_target", "critic_target"):
+        for k, v in getattr(agent, net).state_dict().items():
+            torch.testing.assert_close(getattr(twin, net).state_dict()[k], v, rtol=0, atol=0)
+    assert not torch.equal(twin.actor_target.state_dict()["body.0.0.weight"], target_before)
