@@ -11,9 +11,11 @@ seeds ``seed .. seed+S-1``); :class:`Lockstep` adds what runs them together:
   evaluated per environment as the one-environment path does
   (:meth:`~mddpg.rewards.base.StepReward.each`; the fuzzy table in one exact vectorised pass),
   the feedback's expert reward r_e in the same pass.
-  :class:`LoopGroup` (tasks with a compliant mount, whose batched solve iterates differently)
-  steps the S single environments one by one. Environments that finished an episode wait,
-  masked, until all have;
+  A compliant mount's state (deflection, contact stiffness) is copied too: its compiled solve
+  runs each row of the batch through the one-environment body, so the rows are the single
+  environments' steps. :class:`LoopGroup` (the numpy reference solve of a compliant mount,
+  whose batched path eliminates differently) steps the S single environments one by one.
+  Environments that finished an episode wait, masked, until all have;
 * acting: the S actors (or perturbed actors) as one :class:`~mddpg.agent.networks.StackedPolicy`
   (one product per layer per step), the OU noise and its feedback rule as
   :class:`~mddpg.exploration.batched.OUStack` (Eqs. 11-14 vectorised over the seeds), the
@@ -41,6 +43,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from mddpg.agent.fast_stacked import FastStackedDDPG
 from mddpg.agent.networks import FoldedPolicy, StackedPolicy
 from mddpg.agent.replay import Batch
 from mddpg.agent.stacked import StackedBatch, StackedDDPG
@@ -116,17 +119,27 @@ class _RowNormals:
         return out
 
 
+def batches_exactly(env: Any) -> bool:
+    """Whether :class:`BatchedPegInHole` steps ``env``'s task with the single environment's
+    arithmetic: rigid tasks, and compliant ones with a compiled mount solve (its batched call
+    runs each row through the one-environment body); not the numpy reference solve, whose
+    batched and one-environment paths eliminate differently."""
+    solver = getattr(env, "solver", None)
+    return getattr(env, "mount", None) is None or (solver is not None and solver.kind != "numpy")
+
+
 class SimGroup:
-    """S rigid-task environments in one :class:`BatchedPegInHole` (see the module docstring).
+    """S environments in one :class:`BatchedPegInHole` (see the module docstring).
 
     ``envs`` are the seeds' own single environments (same task, action map and reward): each
-    reset goes through them, then their state is copied into the batched simulator's row.
+    reset goes through them, then their state (with a compliant mount also its deflection and
+    contact stiffness) is copied into the batched simulator's row.
     """
 
     def __init__(self, envs: Sequence[Any]) -> None:
         env0 = envs[0]
-        if getattr(env0, "mount", None) is not None:
-            raise ValueError("SimGroup: a compliant mount (use LoopGroup)")
+        if not batches_exactly(env0):
+            raise ValueError("SimGroup: a compliant mount with the numpy solve (use LoopGroup)")
         self.envs = list(envs)
         self.n = len(self.envs)
         self.reward = env0.reward_fn
@@ -134,7 +147,9 @@ class SimGroup:
         self._probe: tuple[np.ndarray, ...] | None = None
         self._probed = np.zeros(self.n)
         fn = None if self.reward is None else self._rewards
-        self.sim = BatchedPegInHole(env0.task, env0.action_map, self.n, fn)
+        kind = None if env0.solver is None else env0.solver.kind
+        self.sim = BatchedPegInHole(env0.task, env0.action_map, self.n, fn, mount_solver=kind)
+        self._compliant = self.sim.mount is not None
         self._normals = _RowNormals(self.n)
         self.sim.rng = self._normals  # type: ignore[assignment]
         self._calls = 2 * int(env0.task.k_max)  # at most two draws per step
@@ -167,6 +182,9 @@ class SimGroup:
             obs[k], depth[k] = o, info["depth"]
             sim.pose[k], sim.fm[k], sim.in_hole[k] = env.pose, env.fm, env.in_hole
             sim.steps[k], sim.f_max[k], sim.m_max[k] = 0, env.f_max, env.m_max
+            if self._compliant:  # no stiffness (None) is what the batched solve takes as 0
+                sim.defl[k] = env.defl
+                sim._stiff[:, :, k] = 0.0 if env._stiff is None else env._stiff
             rngs[k] = env.np_random
         self._normals.refill(rngs, self._calls)
         return obs, depth
@@ -234,8 +252,9 @@ class LoopGroup:
 
 
 def env_group(envs: Sequence[Any]) -> EnvGroup:
-    """:class:`SimGroup` for rigid tasks, :class:`LoopGroup` for compliant mounts."""
-    if getattr(envs[0], "mount", None) is None:
+    """:class:`SimGroup` where it steps with the single environments' arithmetic
+    (:func:`batches_exactly`), else :class:`LoopGroup`."""
+    if batches_exactly(envs[0]):
         return SimGroup(envs)
     return LoopGroup(envs)
 
@@ -247,10 +266,17 @@ class Lockstep:
         parts: one :class:`Parts` per seed, built from the same config (seed ``seeds[k]``).
         seeds: the seeds (their episode seeds are :func:`~mddpg.runs.loop.episode_seed`).
         group: the environments; default :func:`env_group` of the parts' envs.
+        exact: update the agents with :class:`~mddpg.agent.stacked.StackedDDPG` (each seed's
+            numbers bit for bit its single run's) or, False, with the faster
+            :class:`~mddpg.agent.fast_stacked.FastStackedDDPG` (``train.parallel_exact``).
     """
 
     def __init__(
-        self, parts: Sequence[Parts], seeds: Sequence[int], group: EnvGroup | None = None
+        self,
+        parts: Sequence[Parts],
+        seeds: Sequence[int],
+        group: EnvGroup | None = None,
+        exact: bool = True,
     ) -> None:
         if len(parts) != len(seeds) or not parts:
             raise ValueError(f"{len(parts)} parts for {len(seeds)} seeds")
@@ -258,7 +284,7 @@ class Lockstep:
         self.group = group if group is not None else env_group([p.env for p in self.parts])
         self.explorers = [p.explorer for p in self.parts]
         self.agents = [p.agent for p in self.parts]
-        self.stacked = StackedDDPG.from_agents(self.agents)
+        self.stacked = (StackedDDPG if exact else FastStackedDDPG).from_agents(self.agents)
         self.params = ParamNoiseStack(self.explorers) if self.explorers[0].perturbed else None
         if self.params is None:
             policies = [e.acting_policy() for e in self.explorers]

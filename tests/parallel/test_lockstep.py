@@ -1,6 +1,7 @@
 """Lockstep seeds against single runs: each seed's episodes, metrics and weights, bit for bit.
 
-Where the arithmetic is the same (it is, on the rigid tasks and on the compliant one through
+Where the arithmetic is the same (it is, on the rigid tasks, on the compliant one with the
+compiled mount solve in one batched simulator, and with the numpy solve through
 :class:`~mddpg.runs.lockstep.LoopGroup`), a seed trained in lockstep must equal its single run
 exactly: start poses and noise from its own generators, the rewards evaluated per environment
 on the one-point path, the stacked update per seed as the single agent's (tests in
@@ -119,13 +120,19 @@ def test_seeds_resumed_at_different_episodes_catch_up() -> None:
     assert calls == []  # checkpoint_every is larger than the run here
 
 
-def test_compliant_task_runs_through_single_envs_and_equals_single_runs() -> None:
+@pytest.mark.parametrize(
+    ("solver", "group"), [("compiled", SimGroup), ("numpy", LoopGroup)], ids=["compiled", "numpy"]
+)
+def test_compliant_task_equals_single_runs(solver, group, monkeypatch) -> None:
+    """The compiled mount solve batches exactly (one batched simulator, the mount's deflection
+    and stiffness copied at each reset); the numpy reference steps the single envs."""
+    monkeypatch.setenv("MDDPG_MOUNT_SOLVER", solver)
     cfg = composed(["exp=robot_task", "train.updates_every=2", "train.updates=1"])
-    seeds = [0, 1]
-    single, single_rows = single_runs(cfg, seeds, 2)
-    ls, lock, lock_rows = lockstep_runs(cfg, seeds, 2)
-    assert isinstance(ls.group, LoopGroup)
-    for k in range(2):
+    seeds = [0, 1, 2]
+    single, single_rows = single_runs(cfg, seeds, 4)
+    ls, lock, lock_rows = lockstep_runs(cfg, seeds, 4)
+    assert type(ls.group) is group
+    for k in range(3):
         assert_rows_equal(single_rows[k], lock_rows[k])
         assert_replays_equal(single[k].replay, lock[k].replay)
 
