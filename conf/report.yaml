@@ -24,6 +24,7 @@ pool:               # keys that do not split variants (and every key below them)
   - train.checkpoint_every
   - train.threads
   - train.parallel_seeds
+  - train.parallel_exact
 
 hydra:
   job:

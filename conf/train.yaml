@@ -58,6 +58,9 @@ train:
   tensorboard: true          # TensorBoard logs when tensorboard is installed
   threads: 1                 # torch threads (small networks: 1 is fastest)
   parallel_seeds: ${seeds}   # seeds trained in lockstep in this process (batched env and nets)
+  parallel_exact: true       # lockstep seeds give their single runs' numbers bit for bit; false:
+                             # a faster layout of the stacked update whose float32 rounding
+                             # differs (curves statistically the same: docs/parallel.md)
   async_updates: false       # updates in a learner thread beside the collection (the robot:
                              # a round overlaps the next episode; mddpg/runs/async_loop.py)
   figures: all               # PNGs of the run folder (curves.png, eval_*_forces.png): all |

@@ -56,7 +56,7 @@ class FlatLayout:
             self.segments.append((start, pos))
         self.numel = pos
 
-    def zeros(self, dtype: torch.dtype = torch.float32) -> Tensor:
+    def zeros(self, dtype: torch.dtype | None = None) -> Tensor:
         return torch.zeros(self.numel, dtype=dtype)
 
     def views(self, flat: Tensor) -> list[Tensor]:

@@ -731,6 +731,13 @@ class StackedDDPG:
         actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
         self._adam("actor", units)
         actor.refresh()
+        self._after_steps(units, rows)
+        return torch.stack((critic_loss, actor_loss, _per_seed(q).mean(1)), dim=1)
+
+    def _after_steps(self, units: dict[str, Any], rows: list[int] | None) -> None:
+        """After both Adam steps: the batch-norm counts, the soft update, the running
+        statistics into the targets (``rows``: the updated agents, None for all)."""
+        cfg = self.cfg
         if rows is None:
             self.counts.add_(1)
         else:
@@ -748,9 +755,8 @@ class StackedDDPG:
                 (m, v), (mt, vt) = views["online"], views["target"]
                 mt[rows], vt[rows] = m[rows], v[rows]
             self.count_target[rows] = self.counts[rows]
-        for p in (actor_t, critic_t):
+        for p in (self._passes[("actor", "target")], self._passes[("critic", "target")]):
             p.refresh()
-        return torch.stack((critic_loss, actor_loss, _per_seed(q).mean(1)), dim=1)
 
     def _adam(self, net: str, units: dict[str, Any]) -> None:
         params, grads, avgs, sqs, steps = units[net]

@@ -79,6 +79,7 @@ class TrainSchema(Schema):
     tensorboard: Bool
     threads: Int = Field(ge=1)
     parallel_seeds: Int = Field(ge=1, le=256)
+    parallel_exact: Bool = True
     async_updates: Bool = False
     figures: Literal["all", "first", "none"] = "all"
 

@@ -223,7 +223,7 @@ def train_parallel(
         )
         for k, f in enumerate(folders)
     ]
-    ls = Lockstep(parts, seeds)
+    ls = Lockstep(parts, seeds, exact=bool(t.get("parallel_exact", True)))
     bar = tqdm(
         total=schedule.episodes,
         initial=min(starts),

@@ -221,3 +221,43 @@ def test_a_damaged_parallel_yaml_is_one_error_naming_it(
         assert str(err.value) == head + "found none; allowed: the run's seeds"
     else:
         assert str(err.value).startswith(head + f"cannot be read ({reason})")
+
+
+def test_fast_layout_runs_ordinary_seed_folders(tmp_path: Path, no_figures: None) -> None:
+    """``train.parallel_exact=false``: the feature-major update. Episodes before the first
+    update round are the single run's exactly; later ones follow other float32 rounding, and
+    the seed folders, checkpoints and a resume work as with the exact update."""
+    from mddpg.agent.fast_stacked import FastStackedDDPG
+    from mddpg.runs import lockstep
+
+    made = []
+    real = FastStackedDDPG.from_agents.__func__  # type: ignore[attr-defined]
+
+    def spy(cls, agents, kernels=None):
+        made.append(len(agents))
+        return real(cls, agents, kernels)
+
+    cfg = composed([*RUN, "train.parallel_exact=false", "train.episodes=6"])
+    out = tmp_path / "fast"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(lockstep.FastStackedDDPG, "from_agents", classmethod(spy))
+        train_parallel(cfg, out)
+    assert made == [2]
+    single = tmp_path / "single"
+    train(seed_config(cfg, 4), single)
+    fast_rows = _rows(seed_folder(out, 4) / "metrics.csv")
+    single_rows = _rows(single / "metrics.csv")
+    last = int(cfg["train"]["updates_every"]) - 1  # the episode the first round follows
+    assert fast_rows[:last] == single_rows[:last]
+    losses = ("critic_loss", "actor_loss")
+    assert {k: v for k, v in fast_rows[last].items() if k not in losses} == {
+        k: v for k, v in single_rows[last].items() if k not in losses
+    }
+    assert fast_rows[last]["critic_loss"] != single_rows[last]["critic_loss"]  # other rounding
+    assert len(fast_rows) == 6
+    updated = [r for r in fast_rows if int(r["updates"]) > 0]
+    assert len(updated) == 2 and all(math.isfinite(float(r["critic_loss"])) for r in updated)
+    states = [load_checkpoint(seed_folder(out, s) / CHECKPOINT) for s in (3, 4)]
+    train_parallel(composed([*RUN, "train.parallel_exact=false", "train.episodes=8"]), out,
+                   resume_states=states)  # fmt: skip
+    assert len(_rows(seed_folder(out, 3) / "metrics.csv")) == 8

@@ -1,0 +1,272 @@
+"""S DDPG agents in a feature-major layout: faster than :class:`StackedDDPG`, rounded otherwise.
+
+:class:`FastStackedDDPG` is a :class:`~mddpg.agent.stacked.StackedDDPG` (same storage, loading,
+export, Adam and soft update) whose forward and backward passes hold activations as
+``(S, features, n)``: seed ``k``'s layer input is the ``features x n`` matrix ``X_k`` and a Linear
+is ``W_k X_k + b_k``, one ``torch.baddbmm`` over contiguous seed-major operands (the weights are
+the flat buffers' ``(S, out, in)`` views as they are, no transposes), which MKL runs as one batched
+GEMM. ``train.parallel_exact=false`` selects it (:class:`~mddpg.runs.lockstep.Lockstep`).
+
+The arithmetic is the single agent's (Eqs. 4-5, the same batch-norm statistics, Adam and soft
+update), but not its rounding: BLAS sums each dot product in another order for ``W X`` than for
+the single agent's ``x W^T``, the batch-norm mean and variance are reduced along a contiguous
+row (the single agent's kernel reduces a strided column), and the critic's input gradient in
+the actor step is computed for the action half only. Differences start at ~1e-7 relative in an
+update and grow over training as any two float32 runs of a chaotic loop do; that the learning
+curves are statistically the same is measured by ``bench/seeds.py --parallel S --compare
+train.parallel_exact=false`` (docs/parallel.md). Adam and the soft update run the parent's
+per-seed code, so they add no difference of their own.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from mddpg.agent.kernels import Kernels
+from mddpg.agent.stacked import StackedBatch, StackedDDPG
+
+__all__ = ["FastStackedDDPG"]
+
+
+def _feature_major(x: np.ndarray, dtype: torch.dtype) -> Tensor:
+    """A batch array (n, S, k) -> (S, k, n) contiguous; (n, S) -> (S, n); of ``dtype``."""
+    t = torch.as_tensor(x, dtype=dtype)
+    t = t.permute(1, 2, 0) if t.dim() == 3 else t.t()
+    return t.contiguous()
+
+
+class _FastBlock:
+    """``Linear -> [BatchNorm1d] -> ReLU`` of S networks on ``(S, features, n)`` activations.
+
+    ``w`` (S, out, in) and ``b`` (S, out) are views of the stacked parameter buffer, ``gw``,
+    ``gb`` of the gradient buffer; with batch norm ``g``/``beta`` (S, out) and the running
+    ``mean``/``var`` (S, out).
+    """
+
+    def __init__(
+        self,
+        p: dict[str, Tensor],
+        grad: dict[str, Tensor],
+        stats: tuple[Tensor, Tensor] | None,
+        bn: nn.BatchNorm1d | None,
+        kernels: Kernels,
+    ) -> None:
+        self.w, self.b3 = p["w"], p["b"].unsqueeze(2)
+        self.gw, self.gb = grad["w"], grad["b"]
+        self.s, self.out = self.w.shape[0], self.w.shape[1]
+        self.bn = bn is not None
+        self._relu_backward = kernels.relu_backward
+        if bn is not None:
+            if not (bn.affine and bn.track_running_stats and bn.momentum is not None):
+                raise TypeError(f"expected an affine BatchNorm1d with running stats, got {bn}")
+            self.g, self.beta = p["g"], p["beta"]
+            self.g3, self.beta3 = self.g.unsqueeze(2), self.beta.unsqueeze(2)
+            self.gg, self.gbeta = grad["g"], grad["beta"]
+            assert stats is not None
+            self.mean, self.var = stats
+            self.momentum, self.eps = float(bn.momentum), float(bn.eps)
+
+    def refresh(self) -> None:
+        """Nothing to do: the passes read the parameter views directly."""
+
+    def forward(self, x: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        """(S, in, n) -> (S, out, n) relu output and what the backward pass needs."""
+        z = torch.baddbmm(self.b3, self.w, x)
+        if not self.bn:
+            a = z.relu_()
+            return a, (x, a, None)
+        n = z.shape[2]
+        if train:  # batch statistics per seed and feature (biased), running ones (unbiased)
+            mu = z.sum(2, keepdim=True).div_(n)
+            zc = z - mu
+            var = (zc * zc).sum(2, keepdim=True).div_(n)
+            invstd = (var + self.eps).rsqrt_()
+            xhat = zc.mul_(invstd)
+            h = xhat * self.g3
+            m = self.momentum
+            self.mean.mul_(1.0 - m).add_(mu.squeeze(2), alpha=m)
+            self.var.mul_(1.0 - m).add_(var.squeeze(2), alpha=m * n / (n - 1))
+            a = h.add_(self.beta3).relu_()
+            return a, (x, a, (xhat, invstd))
+        scale = (self.var + self.eps).rsqrt_().mul_(self.g).unsqueeze(2)
+        shift = self.beta3 - self.mean.unsqueeze(2) * scale
+        a = z.mul_(scale).add_(shift).relu_()
+        return a, (x, a, scale)
+
+    def backward(
+        self, da: Tensor, cache: tuple, train: bool, need_dx: bool, cols: slice | None = None
+    ) -> Tensor | None:
+        """Gradient w.r.t. the block's input (S, in, n), or its rows ``cols`` (the critic's
+        concatenation); in train mode also writes the parameter gradients."""
+        x, a, bn = cache
+        dz = self._relu_backward(da.expand_as(a), a, 0)
+        if self.bn and train:  # d/dz of g * (z - mu) * invstd + beta with batch mu, invstd
+            xhat, invstd = bn
+            n = xhat.shape[2]
+            dbeta = dz.sum(2, keepdim=True)
+            dg = (dz * xhat).sum(2, keepdim=True)
+            self.gbeta.copy_(dbeta.squeeze(2))
+            self.gg.copy_(dg.squeeze(2))
+            dz = (dz - dbeta / n).sub_(xhat * (dg / n)).mul_(invstd * self.g3)
+        elif self.bn:
+            dz = dz * bn
+        if train:  # dW = dz x^T, db = sum over the batch
+            self.gw.copy_(torch.bmm(dz, x.transpose(1, 2)))
+            self.gb.copy_(dz.sum(2))
+        if not need_dx:
+            return None
+        w = self.w if cols is None else self.w[:, :, cols]
+        return torch.bmm(w.transpose(1, 2), dz)
+
+
+class _FastActor:
+    """pi(s) of S actors: (S, obs_dim, n) -> (S, act_dim, n)."""
+
+    def __init__(
+        self, blocks: list[_FastBlock], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any
+    ) -> None:
+        self.blocks, self.w_out, self.b3 = blocks, w, b.unsqueeze(2)
+        self.gw_out, self.gb_out = gw, gb
+        self.owner = owner
+        self._tanh_backward = owner.kernels.tanh_backward
+
+    def refresh(self) -> None:
+        for blk in self.blocks:
+            blk.refresh()
+
+    def forward(self, obs: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        h, caches = obs, []
+        for blk in self.blocks:
+            h, c = blk.forward(h, train)
+            caches.append(c)
+        t = torch.baddbmm(self.b3, self.w_out, h).tanh_()
+        return self.owner.action_bound * t, (h, t, caches)
+
+    def backward(self, dpi: Tensor, cache: tuple) -> None:
+        h, t, caches = cache
+        du = self._tanh_backward(dpi * self.owner.action_bound, t)
+        self.gw_out.copy_(torch.bmm(du, h.transpose(1, 2)))
+        self.gb_out.copy_(du.sum(2))
+        da = torch.bmm(self.w_out.transpose(1, 2), du)
+        for i in range(len(self.blocks) - 1, -1, -1):
+            da = self.blocks[i].backward(da, caches[i], True, need_dx=i > 0)
+
+
+class _FastCritic:
+    """Q(s, a) of S critics: (S, obs_dim, n), (S, act_dim, n) -> (S, 1, n)."""
+
+    def __init__(
+        self, blocks: list[_FastBlock], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any
+    ) -> None:
+        self.state, self.action, *self.body = blocks
+        self.blocks = blocks
+        self.split = self.state.out
+        self.w_out, self.b3, self.gw_out, self.gb_out = w, b.unsqueeze(2), gw, gb
+        self.weights = [blk.w for blk in blocks] + [w]
+        self.weight_grads = [blk.gw for blk in blocks] + [gw]
+
+    def refresh(self) -> None:
+        for blk in self.blocks:
+            blk.refresh()
+
+    def forward(self, obs: Tensor, action: Tensor, train: bool) -> tuple[Tensor, tuple]:
+        hs, cs = self.state.forward(obs, train)
+        ha, ca = self.action.forward(action, train)
+        h = torch.cat((hs, ha), dim=1)
+        caches = [cs, ca]
+        for blk in self.body:
+            h, c = blk.forward(h, train)
+            caches.append(c)
+        return torch.baddbmm(self.b3, self.w_out, h), (h, caches)
+
+    def backward(self, dq: Tensor, cache: tuple) -> None:
+        """Train mode: parameter gradients for ``dq`` = d loss / d Q, (S, 1, n)."""
+        h, caches = cache
+        self.gw_out.copy_(torch.bmm(dq, h.transpose(1, 2)))
+        self.gb_out.copy_(dq.sum(2))
+        dh = torch.bmm(self.w_out.transpose(1, 2), dq)
+        dh = self._body_backward(dh, caches, True, slice(None))
+        self.state.backward(dh[:, : self.split], caches[0], True, need_dx=False)
+        self.action.backward(dh[:, self.split :], caches[1], True, need_dx=False)
+
+    def action_grad(self, dq: float, cache: tuple) -> Tensor:
+        """Eval mode: d loss / d action for d loss / d Q = ``dq`` in every column; (S, act, n)."""
+        _, caches = cache
+        dh = (self.w_out * dq).transpose(1, 2)  # (S, hidden, 1), broadcast over the batch
+        da = self._body_backward(dh, caches, False, slice(self.split, None))
+        out = self.action.backward(da, caches[1], False, need_dx=True)
+        assert out is not None
+        return out
+
+    def _body_backward(self, dh: Tensor, caches: list[tuple], train: bool, cols: slice) -> Tensor:
+        """Back through the layers after the concatenation: the gradient of the concatenated
+        branch outputs, rows ``cols`` of it."""
+        if not self.body:
+            return dh.expand(-1, -1, caches[0][1].shape[2])[:, cols]
+        for i in range(len(self.body) - 1, 0, -1):
+            dh = self.body[i].backward(dh, caches[i + 2], train, need_dx=True)
+        out = self.body[0].backward(dh, caches[2], train, need_dx=True, cols=cols)
+        assert out is not None
+        return out
+
+
+class FastStackedDDPG(StackedDDPG):
+    """:class:`StackedDDPG` with feature-major passes (see the module docstring): the same
+    update of each seed, rounded otherwise, about twice as fast for 16 seeds here."""
+
+    def _build_passes(self) -> None:
+        self._passes = {}
+        for which in ("online", "target"):
+            for net, cls in (("actor", _FastActor), ("critic", _FastCritic)):
+                blocks = self._fast_blocks(net, which)
+                self._passes[(net, which)] = cls(blocks, *self._out(net, which), self)
+
+    def _fast_blocks(self, net: str, which: str) -> list[_FastBlock]:
+        info = self.nets[net]
+        blocks = []
+        for prefix, bn in zip(info.dense, info.bns, strict=True):
+            p, g = self._block_tensors(net, prefix, which)
+            stats = None if bn is None else self._stats[(net, bn)][which]
+            module = None if bn is None else info.bn_modules[bn]
+            blocks.append(_FastBlock(p, g, stats, module, self.kernels))
+        return blocks
+
+    def _update(self, batch: StackedBatch, units: dict[str, Any], rows: list[int] | None = None):
+        cfg = self.cfg
+        actor, critic = self._passes[("actor", "online")], self._passes[("critic", "online")]
+        actor_t, critic_t = self._passes[("actor", "target")], self._passes[("critic", "target")]
+        dt = self.online.dtype
+        obs, next_obs = _feature_major(batch.obs, dt), _feature_major(batch.next_obs, dt)
+        action = _feature_major(batch.action, dt)
+        reward, term = _feature_major(batch.reward, dt), _feature_major(batch.terminated, dt)
+        n = obs.shape[2]
+
+        # Eq. 4 with the targets' running statistics; (S, n)
+        a_next = actor_t.forward(next_obs, train=False)[0]
+        q_next = critic_t.forward(next_obs, a_next, train=False)[0].squeeze(1)
+        y = reward + cfg.gamma * (1.0 - term) * q_next
+
+        q, cache = critic.forward(obs, action, train=True)
+        q = q.squeeze(1)
+        td = q - y
+        critic_loss = (td * td).sum(1) / n
+        critic.backward((td * (2.0 / n)).unsqueeze(1), cache)
+        if cfg.critic_l2 > 0.0:
+            for g, w in zip(critic.weight_grads, critic.weights, strict=True):
+                g.add_(w * cfg.critic_l2)
+        self._adam("critic", units)
+        critic.refresh()
+
+        # Eq. 5: actor in train mode, the updated critic with its running statistics
+        pi, actor_cache = actor.forward(obs, train=True)
+        q_pi, cache = critic.forward(obs, pi, train=False)
+        actor_loss = -q_pi.squeeze(1).mean(1)
+        actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
+        self._adam("actor", units)
+        actor.refresh()
+        self._after_steps(units, rows)
+        return torch.stack((critic_loss, actor_loss, q.mean(1)), dim=1)
