@@ -47,7 +47,7 @@ from mddpg.agent.flat import (
     norm_buffer_slots,
 )
 from mddpg.agent.kernels import Kernels, default_kernels
-from mddpg.agent.networks import Actor, Critic, NetworkConfig, folded_policy
+from mddpg.agent.networks import Actor, Critic, FoldedPolicy, NetworkConfig, folded_policy
 from mddpg.agent.replay import Batch
 
 
@@ -203,6 +203,11 @@ class DDPG:
         to :meth:`act_reference` to ~1e-7.
         """
         return self._policy(obs)
+
+    @property
+    def policy(self) -> FoldedPolicy:
+        """The numpy snapshot :meth:`act` evaluates (refreshed when the actor changes)."""
+        return self._policy
 
     @torch.inference_mode()
     def act_reference(self, obs: np.ndarray) -> np.ndarray:

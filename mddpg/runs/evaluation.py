@@ -207,6 +207,11 @@ def p_controller_env(env: Any) -> Any:
     return env.with_action_map(amap.p_controller())
 
 
+def p_cache_key(start: str, episodes: int, seed: int, pose: Any = None) -> tuple:
+    """The key of a P controller's test episodes in a ``p_cache``."""
+    return (start, int(episodes), int(seed), None if pose is None else tuple(pose))
+
+
 def compare_with_p_controller(
     parts: Any,
     episodes: int,
@@ -219,6 +224,7 @@ def compare_with_p_controller(
     policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
     figure: bool = True,
     p_cache: dict[tuple, list[EpisodeTrace]] | None = None,
+    traces: list[EpisodeTrace] | None = None,
 ) -> dict[str, dict[str, float]]:
     """The trained policy (deterministic, on normalised observations) and the P controller
     alone (the zero revision) from the same start poses (``start`` a start mode; ``exact`` with
@@ -230,6 +236,7 @@ def compare_with_p_controller(
     ``p_cache``: the P controller's traces by ``(start, episodes, seed, pose)``, reused when
     present and stored when not. Pass one dict only for runs whose task, controller and reward
     are equal (the seeds of a parallel run): the P controller's episodes depend on nothing else.
+    ``traces``: the policy's episodes, already run (:mod:`mddpg.runs.batched_eval`).
     """
     agent, norm, task = parts.agent, parts.normalize, parts.env.task
 
@@ -237,8 +244,11 @@ def compare_with_p_controller(
         return agent.act(norm(obs))
 
     name, act = policy or ("mddpg", trained)
-    results = evaluate_policies(parts.env, {name: act}, episodes, seed, start, pose)
-    key = (start, int(episodes), int(seed), None if pose is None else tuple(pose))
+    if traces is None:
+        results = evaluate_policies(parts.env, {name: act}, episodes, seed, start, pose)
+    else:
+        results = {name: traces}
+    key = p_cache_key(start, episodes, seed, pose)
     if p_cache is not None and key in p_cache:
         results["p_controller"] = p_cache[key]
     else:
@@ -270,19 +280,28 @@ def final_evaluation(
     policy: tuple[str, Callable[[np.ndarray], np.ndarray]] | None = None,
     figure: bool = True,
     p_cache: dict[tuple, list[EpisodeTrace]] | None = None,
+    traces: Mapping[str, list[EpisodeTrace]] | None = None,
 ):
     """The end of a training run: :func:`compare_with_p_controller` from ``eval.start``
     (files ``eval_*``) and from each of ``eval.extra_starts`` (files ``eval_<start>_*``), the
     same ``eval.episodes`` and ``eval.seed``. Returns the summaries of ``eval.start``; those of
-    the extra starts are in their files. ``figure`` and ``p_cache`` as there."""
+    the extra starts are in their files. ``figure`` and ``p_cache`` as there; ``traces``: the
+    policy's episodes by start, already run."""
     ev = cfg["eval"]
+    done = traces or {}
     out = compare_with_p_controller(
         parts, ev["episodes"], ev["seed"], ev["start"], out_dir, "eval", run_name, ev.get("pose"),
-        policy, figure, p_cache,
+        policy, figure, p_cache, done.get(ev["start"]),
     )  # fmt: skip
-    for start in ev.get("extra_starts") or ():
+    for start in eval_starts(cfg)[1:]:
         compare_with_p_controller(
             parts, ev["episodes"], ev["seed"], start, out_dir, f"eval_{start}", run_name,
-            policy=policy, figure=figure, p_cache=p_cache,
+            policy=policy, figure=figure, p_cache=p_cache, traces=done.get(start),
         )  # fmt: skip
     return out
+
+
+def eval_starts(cfg: Mapping[str, Any]) -> list[str]:
+    """``eval.start``, then each of ``eval.extra_starts``: the final evaluation's starts."""
+    ev = cfg["eval"]
+    return [ev["start"], *(ev.get("extra_starts") or ())]

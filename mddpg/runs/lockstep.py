@@ -35,6 +35,7 @@ different episodes). No Hydra and no files here (:mod:`mddpg.runs.parallel` writ
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections import deque
@@ -70,9 +71,11 @@ INFO_KEYS = (
 class EnvGroup(Protocol):
     """S environments stepped together; arrays have leading dimension S."""
 
-    def reset(self, seeds: Sequence[int], members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reset the ``members`` (bool (S,)) from ``reset(seed=seeds[k])``; returns raw
-        observations (S, 12) and depths (S,) (rows of the others: anything)."""
+    def reset(
+        self, seeds: Sequence[int], members: np.ndarray, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Reset the ``members`` (bool (S,)) from ``reset(seed=seeds[k], options=options)``;
+        returns raw observations (S, 12) and depths (S,) (rows of the others: anything)."""
         ...
 
     def step(
@@ -133,7 +136,8 @@ class SimGroup:
 
     ``envs`` are the seeds' own single environments (same task, action map and reward): each
     reset goes through them, then their state (with a compliant mount also its deflection and
-    contact stiffness) is copied into the batched simulator's row.
+    contact stiffness) is copied into the batched simulator's row. One environment may serve
+    several rows (the test episodes of a policy): its generator is then copied per row.
     """
 
     def __init__(self, envs: Sequence[Any]) -> None:
@@ -150,6 +154,7 @@ class SimGroup:
         kind = None if env0.solver is None else env0.solver.kind
         self.sim = BatchedPegInHole(env0.task, env0.action_map, self.n, fn, mount_solver=kind)
         self._compliant = self.sim.mount is not None
+        self._shared = len({id(e) for e in self.envs}) < self.n
         self._normals = _RowNormals(self.n)
         self.sim.rng = self._normals  # type: ignore[assignment]
         self._calls = 2 * int(env0.task.k_max)  # at most two draws per step
@@ -171,21 +176,23 @@ class SimGroup:
         self._probed = values[n:]
         return self.reward.finish_each(values[:n], data, self._mask)
 
-    def reset(self, seeds: Sequence[int], members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def reset(
+        self, seeds: Sequence[int], members: np.ndarray, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         sim = self.sim
         obs = np.zeros((self.n, 12))
         depth = np.zeros(self.n)
         rngs: list[np.random.Generator | None] = [None] * self.n
         for k in np.flatnonzero(members).tolist():
             env = self.envs[k]
-            o, info = env.reset(seed=int(seeds[k]))
+            o, info = env.reset(seed=int(seeds[k]), options=options)
             obs[k], depth[k] = o, info["depth"]
             sim.pose[k], sim.fm[k], sim.in_hole[k] = env.pose, env.fm, env.in_hole
             sim.steps[k], sim.f_max[k], sim.m_max[k] = 0, env.f_max, env.m_max
             if self._compliant:  # no stiffness (None) is what the batched solve takes as 0
                 sim.defl[k] = env.defl
                 sim._stiff[:, :, k] = 0.0 if env._stiff is None else env._stiff
-            rngs[k] = env.np_random
+            rngs[k] = copy.deepcopy(env.np_random) if self._shared else env.np_random
         self._normals.refill(rngs, self._calls)
         return obs, depth
 
@@ -215,10 +222,12 @@ class LoopGroup:
         self.envs = list(envs)
         self.n = len(self.envs)
 
-    def reset(self, seeds: Sequence[int], members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def reset(
+        self, seeds: Sequence[int], members: np.ndarray, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         obs, depth = np.zeros((self.n, 12)), np.zeros(self.n)
         for k in np.flatnonzero(members).tolist():
-            o, info = self.envs[k].reset(seed=int(seeds[k]))
+            o, info = self.envs[k].reset(seed=int(seeds[k]), options=options)
             obs[k], depth[k] = o, info["depth"]
         return obs, depth
 

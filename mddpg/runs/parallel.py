@@ -256,8 +256,8 @@ def train_parallel(
         schedule.episodes,
         time.perf_counter() - began,
     )
+    p_cache, traces = _batched_final_episodes(parts, cfgs[0])
     summaries = []
-    p_cache: dict = {}  # the seeds share task, controller and reward: one P controller run
     for k, folder in enumerate(folders):
         figures = draws_figures(t, k, folder)
         if figures:
@@ -274,10 +274,41 @@ def train_parallel(
                 f"{out_dir.name}/{folder.name}",
                 figure=figures,
                 p_cache=p_cache,
+                traces={start: by_seed[k] for start, by_seed in traces.items()},
             )  # fmt: skip
         )
     _write_seeds_table(out_dir / SEEDS_TABLE, seeds, folders, summaries)
     return summaries
+
+
+def _batched_final_episodes(parts: Sequence[Any], cfg: Mapping[str, Any]) -> tuple[dict, dict]:
+    """The final evaluation's test episodes of every seed (and of the P controller, once: the
+    seeds share task, controller and reward), each start as one batched run
+    (:mod:`mddpg.runs.batched_eval`, the one-by-one traces bit for bit): a ``p_cache`` and the
+    trained policies' traces by start, then by seed."""
+    from mddpg.runs.batched_eval import batched_test_episodes, stacked_actor
+    from mddpg.runs.evaluation import eval_starts, p_cache_key, p_controller_env, zero_policy
+
+    ev = cfg["eval"]
+    episodes, seed = int(ev["episodes"]), int(ev["seed"])
+    envs = [p.env for p in parts]
+    norm = parts[0].normalize
+    act = stacked_actor([p.agent.policy for p in parts], norm, episodes)
+    singles = [lambda o, p=p: p.agent.act(p.normalize(o)) for p in parts]
+    p_env = p_controller_env(parts[0].env)
+
+    def zeros(obs: np.ndarray) -> np.ndarray:
+        return np.zeros((len(obs), 6), np.float32)
+
+    p_cache: dict = {}
+    traces: dict[str, list] = {}
+    for start in eval_starts(cfg):
+        pose = ev.get("pose") if start == ev["start"] else None
+        traces[start] = batched_test_episodes(envs, act, singles, episodes, seed, start, pose)
+        p_cache[p_cache_key(start, episodes, seed, pose)] = batched_test_episodes(
+            [p_env], zeros, [zero_policy], episodes, seed, start, pose
+        )[0]
+    return p_cache, traces
 
 
 def _write_seeds_table(

@@ -59,7 +59,10 @@ def test_seed_folders_are_the_single_runs(tmp_path: Path) -> None:
     folder = seed_folder(out, 4)
     assert folder.name == "seed_4"
     assert _rows(folder / "metrics.csv") == _rows(tmp_path / "single" / "metrics.csv")
-    assert summaries[1] == single  # the final evaluation too
+    assert summaries[1] == single  # the final evaluation too (batched: the same episodes)
+    for name in ("eval_episodes.csv", "eval_summary.txt"):
+        mine, theirs = (folder / name).read_text(), (tmp_path / "single" / name).read_text()
+        assert mine.replace("par/seed_4", "single") == theirs, name
     for name in ("curves.png", "eval_forces.png", "eval_episodes.csv", CHECKPOINT):
         assert (folder / name).is_file(), name
     saved = yaml.safe_load((folder / ".hydra" / "config.yaml").read_text())
