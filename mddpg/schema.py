@@ -271,7 +271,7 @@ def read_yaml(path: str | Path, label: str | None = None) -> Any:
     path = Path(path)
     label = label or str(path)
 
-    class _Loader(yaml.SafeLoader):
+    class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml's parser: ~5x faster
         pass
 
     def _mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
