@@ -27,7 +27,7 @@ import torch
 from torch import Tensor, nn
 
 from mddpg.agent.kernels import Kernels
-from mddpg.agent.stacked import StackedBatch, StackedDDPG
+from mddpg.agent.stacked import StackedBatch, StackedDDPG, _StackedActor, _StackedCritic
 
 __all__ = ["FastStackedDDPG"]
 
@@ -123,20 +123,12 @@ class _FastBlock:
         return torch.bmm(w.transpose(1, 2), dz)
 
 
-class _FastActor:
+class _FastActor(_StackedActor):
     """pi(s) of S actors: (S, obs_dim, n) -> (S, act_dim, n)."""
 
-    def __init__(
-        self, blocks: list[_FastBlock], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any
-    ) -> None:
-        self.blocks, self.w_out, self.b3 = blocks, w, b.unsqueeze(2)
-        self.gw_out, self.gb_out = gw, gb
-        self.owner = owner
-        self._tanh_backward = owner.kernels.tanh_backward
-
-    def refresh(self) -> None:
-        for blk in self.blocks:
-            blk.refresh()
+    def __init__(self, blocks: list[Any], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any):
+        super().__init__(blocks, w, b, gw, gb, owner)
+        self.b3 = b.unsqueeze(2)  # (S, out, 1): broadcast over the batch columns
 
     def forward(self, obs: Tensor, train: bool) -> tuple[Tensor, tuple]:
         h, caches = obs, []
@@ -156,22 +148,12 @@ class _FastActor:
             da = self.blocks[i].backward(da, caches[i], True, need_dx=i > 0)
 
 
-class _FastCritic:
+class _FastCritic(_StackedCritic):
     """Q(s, a) of S critics: (S, obs_dim, n), (S, act_dim, n) -> (S, 1, n)."""
 
-    def __init__(
-        self, blocks: list[_FastBlock], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any
-    ) -> None:
-        self.state, self.action, *self.body = blocks
-        self.blocks = blocks
-        self.split = self.state.out
-        self.w_out, self.b3, self.gw_out, self.gb_out = w, b.unsqueeze(2), gw, gb
-        self.weights = [blk.w for blk in blocks] + [w]
-        self.weight_grads = [blk.gw for blk in blocks] + [gw]
-
-    def refresh(self) -> None:
-        for blk in self.blocks:
-            blk.refresh()
+    def __init__(self, blocks: list[Any], w: Tensor, b: Tensor, gw: Tensor, gb: Tensor, owner: Any):
+        super().__init__(blocks, w, b, gw, gb, owner)
+        self.b3 = b.unsqueeze(2)
 
     def forward(self, obs: Tensor, action: Tensor, train: bool) -> tuple[Tensor, tuple]:
         hs, cs = self.state.forward(obs, train)
@@ -218,22 +200,8 @@ class FastStackedDDPG(StackedDDPG):
     """:class:`StackedDDPG` with feature-major passes (see the module docstring): the same
     update of each seed, rounded otherwise, about twice as fast for 16 seeds here."""
 
-    def _build_passes(self) -> None:
-        self._passes = {}
-        for which in ("online", "target"):
-            for net, cls in (("actor", _FastActor), ("critic", _FastCritic)):
-                blocks = self._fast_blocks(net, which)
-                self._passes[(net, which)] = cls(blocks, *self._out(net, which), self)
-
-    def _fast_blocks(self, net: str, which: str) -> list[_FastBlock]:
-        info = self.nets[net]
-        blocks = []
-        for prefix, bn in zip(info.dense, info.bns, strict=True):
-            p, g = self._block_tensors(net, prefix, which)
-            stats = None if bn is None else self._stats[(net, bn)][which]
-            module = None if bn is None else info.bn_modules[bn]
-            blocks.append(_FastBlock(p, g, stats, module, self.kernels))
-        return blocks
+    def _pass_types(self) -> tuple[type, type, type]:
+        return _FastBlock, _FastActor, _FastCritic
 
     def _update(self, batch: StackedBatch, units: dict[str, Any], rows: list[int] | None = None):
         cfg = self.cfg

@@ -464,14 +464,19 @@ class StackedDDPG:
             g.update(g=pick(grads, f"{prefix}.1.weight"), beta=pick(grads, f"{prefix}.1.bias"))
         return p, g
 
-    def _make_blocks(self, net: str, which: str) -> list[_Block]:
+    def _pass_types(self) -> tuple[type, type, type]:
+        """The block, actor and critic pass classes (a subclass may bring its own layout)."""
+        return _Block, _StackedActor, _StackedCritic
+
+    def _make_blocks(self, net: str, which: str) -> list[Any]:
+        block = self._pass_types()[0]
         info = self.nets[net]
         blocks = []
         for prefix, bn in zip(info.dense, info.bns, strict=True):
             p, g = self._block_tensors(net, prefix, which)
             stats = None if bn is None else self._stats[(net, bn)][which]
             module = None if bn is None else info.bn_modules[bn]
-            blocks.append(_Block(p, g, stats, module, self.kernels))
+            blocks.append(block(p, g, stats, module, self.kernels))
         return blocks
 
     def _out(self, net: str, which: str) -> tuple[Tensor, Tensor, Tensor, Tensor]:
@@ -483,15 +488,12 @@ class StackedDDPG:
         return views[i], views[j], grads[i], grads[j]
 
     def _build_passes(self) -> None:
+        _, actor, critic = self._pass_types()
         self._passes = {}
         for which in ("online", "target"):
-            self._passes[("actor", which)] = _StackedActor(
-                self._make_blocks("actor", which), *self._out("actor", which), self
-            )
-            blocks = self._make_blocks("critic", which)
-            self._passes[("critic", which)] = _StackedCritic(
-                blocks, *self._out("critic", which), self
-            )
+            for net, cls in (("actor", actor), ("critic", critic)):
+                blocks = self._make_blocks(net, which)
+                self._passes[(net, which)] = cls(blocks, *self._out(net, which), self)
 
     def _units(self, rows: Sequence[int]) -> dict[str, Any]:
         """The per-row layout segments Adam and the soft update run on, for ``rows``."""
