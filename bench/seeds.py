@@ -27,8 +27,11 @@ final evaluations and figures), with the time of episodes and update rounds in e
 
 ``--compare`` also trains every seed alone and compares each seed's metrics with its parallel
 run: the largest difference of any metric, per-seed last-100 success and steps, and over the
-seeds a paired sign-flip permutation test and a bootstrap 95 % interval of the difference of
-the mean last-100 steps. Runs in outputs/bench_seeds/<time>/{single,parallel,alone_<k>}/.
+seeds, for the mean steps (all, first 200 and last 100 episodes), peak force and success, a
+paired sign-flip permutation test, a bootstrap 95 % interval of the paired difference and a
+two-sample permutation test (with ``train.parallel_exact=false`` a seed's two runs round
+differently, so they are two draws of the same process rather than a pair). Runs in
+outputs/bench_seeds/<time>/{single,parallel,alone_<k>}/.
 """
 
 from __future__ import annotations
@@ -51,6 +54,13 @@ from mddpg.runs.loop import episode_seed
 from mddpg.train import train
 
 QUIET = ["train.progress=false", "train.tensorboard=false"]
+CURVE_STATISTICS = (  # (name, metrics column, episodes) compared by --compare
+    ("steps, all episodes", "steps", slice(None)),
+    ("steps, first 200 episodes", "steps", slice(0, 200)),
+    ("steps, last 100 episodes", "steps", slice(-100, None)),
+    ("peak force, all episodes", "peak_force", slice(None)),
+    ("success, all episodes", "success", slice(None)),
+)
 
 
 def compose_config(overrides: list[str]) -> dict:
@@ -229,17 +239,27 @@ def compare_seeds(cfg: dict, parallel: Path, root: Path, n: int) -> None:
             f"{r['seed']} | {r['largest_difference']:.3g} | {r['alone_success']:.2f} / "
             f"{r['parallel_success']:.2f} | {r['alone_steps']:.2f} / {r['parallel_steps']:.2f}"
         )
-    d = np.array([r["parallel_steps"] - r["alone_steps"] for r in rows])
+    alone = [_read(root / f"alone_{s}" / "metrics.csv") for s in seeds]
+    together = [_read(seed_folder(parallel, s) / "metrics.csv") for s in seeds]
     rng = np.random.default_rng(0)
-    flips = rng.choice([-1.0, 1.0], size=(10000, len(d)))
-    observed = abs(d.mean())
-    p = float(np.mean(np.abs((flips * d).mean(axis=1)) >= observed - 1e-12))
-    boot = rng.choice(d, size=(10000, len(d))).mean(axis=1)
-    lo, hi = np.percentile(boot, [2.5, 97.5])
-    print(
-        f"last-100 steps, parallel - alone over {len(d)} seeds: mean {d.mean():.3g}, "
-        f"95 % bootstrap CI [{lo:.3g}, {hi:.3g}], sign-flip permutation p = {p:.3g}"
-    )
+    for name, column, part in CURVE_STATISTICS:
+        a = np.array([np.mean([float(r[column]) for r in m[part]]) for m in alone])
+        b = np.array([np.mean([float(r[column]) for r in m[part]]) for m in together])
+        d = b - a
+        flips = rng.choice([-1.0, 1.0], size=(10000, len(d)))
+        p = float(np.mean(np.abs((flips * d).mean(axis=1)) >= abs(d.mean()) - 1e-12))
+        boot = rng.choice(d, size=(10000, len(d))).mean(axis=1)
+        lo, hi = np.percentile(boot, [2.5, 97.5])
+        pooled = np.concatenate([a, b])
+        perm = np.array([rng.permutation(pooled) for _ in range(10000)])
+        gaps = perm[:, len(a) :].mean(axis=1) - perm[:, : len(a)].mean(axis=1)
+        p2 = float(np.mean(np.abs(gaps) >= abs(b.mean() - a.mean()) - 1e-12))
+        print(
+            f"{name}: alone {a.mean():.3f} (sd {a.std(ddof=1):.3f}), parallel {b.mean():.3f} "
+            f"(sd {b.std(ddof=1):.3f}); parallel - alone over {len(d)} seeds {d.mean():.3g}, "
+            f"95 % bootstrap CI [{lo:.3g}, {hi:.3g}], sign-flip p = {p:.2g}, two-sample "
+            f"permutation p = {p2:.2g}"
+        )
     with (root / "compare.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
