@@ -10,7 +10,7 @@ seeds: 20
 train:
   figures: first           # PNGs in the first seed's folder only (mddpg-report draws its own)
   parallel_exact: false    # the faster stacked update (its float32 rounding differs from a
-                           # seed's single run; the curves are the same: docs/parallel.md)
+                           # seed's single run; no curve statistic differs: docs/parallel.md)
 hydra:
   sweeper:
     params:

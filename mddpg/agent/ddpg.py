@@ -386,12 +386,27 @@ class DDPG:
         }
 
     def __deepcopy__(self, memo: dict[int, Any]) -> DDPG:
-        """A new agent loaded with this one's state. (Copying the attributes would give the
-        networks parameters of their own, no longer views of the flat buffers that the soft
-        update and Adam write: the copy's targets would never move.)"""
-        other = DDPG(self.cfg, kernels=self.kernels)
+        """A new agent (same class, config, kernels and dtype) loaded with this one's state.
+        Copying the attributes would give the networks parameters of their own, no longer views
+        of the flat buffers that Adam and the soft update write (the copy's targets would never
+        move). The networks, their parameters and buffers are entered in ``memo``, so that what
+        is copied after the agent in the same deep copy (an explorer holding ``agent.actor``)
+        holds the copy's."""
+        before = torch.get_default_dtype()
+        torch.set_default_dtype(self._online.dtype)
+        try:
+            other = type(self)(copy.deepcopy(self.cfg, memo), kernels=self.kernels)
+        finally:
+            torch.set_default_dtype(before)
         other.load_state_dict(self.state_dict())
         memo[id(self)] = other
+        for name in ("actor", "critic", "actor_target", "critic_target"):
+            mine, theirs = getattr(self, name), getattr(other, name)
+            memo[id(mine)] = theirs
+            for a, b in zip(mine.parameters(), theirs.parameters(), strict=True):
+                memo[id(a)] = b
+            for a, b in zip(mine.buffers(), theirs.buffers(), strict=True):
+                memo[id(a)] = b
         return other
 
     def state_dict(self) -> dict[str, Any]:

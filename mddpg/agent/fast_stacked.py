@@ -20,6 +20,7 @@ per-seed code, so they add no difference of their own.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -89,7 +90,8 @@ class _FastBlock:
             h = xhat * self.g3
             m = self.momentum
             self.mean.mul_(1.0 - m).add_(mu.squeeze(2), alpha=m)
-            self.var.mul_(1.0 - m).add_(var.squeeze(2), alpha=m * n / (n - 1))
+            unbiased = n / (n - 1) if n > 1 else math.nan  # one sample: NaN, as ATen's kernel
+            self.var.mul_(1.0 - m).add_(var.squeeze(2), alpha=m * unbiased)
             a = h.add_(self.beta3).relu_()
             return a, (x, a, (xhat, invstd))
         scale = (self.var + self.eps).rsqrt_().mul_(self.g).unsqueeze(2)
@@ -198,7 +200,8 @@ class _FastCritic(_StackedCritic):
 
 class FastStackedDDPG(StackedDDPG):
     """:class:`StackedDDPG` with feature-major passes (see the module docstring): the same
-    update of each seed, rounded otherwise, about twice as fast for 16 seeds here."""
+    update of each seed, rounded otherwise; 1.2-1.7x as fast for 4-20 seeds here
+    (``bench/stacked.py``)."""
 
     def _pass_types(self) -> tuple[type, type, type]:
         return _FastBlock, _FastActor, _FastCritic

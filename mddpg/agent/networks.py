@@ -225,6 +225,23 @@ class StackedPolicy:
             return self._forward(x)
         return self._forward(x[:, None, :])[:, 0, :]
 
+    def each_row(self, obs: np.ndarray, repeat: int) -> np.ndarray:
+        """``(S * repeat, obs_dim)`` -> ``(S * repeat, act_dim)``: rows ``k * repeat ..
+        (k + 1) * repeat - 1`` each as ``policies[k]`` evaluates that one observation (the
+        layers broadcast over the repeats, not copied)."""
+        x = np.asarray(obs, np.float64)
+        h = x.reshape(len(self.bound), repeat, 1, x.shape[-1])
+        *hidden, (w_out, b_out) = self.layers
+        for w, b in hidden:
+            h = np.matmul(h, w[:, None])
+            h += b[:, None]
+            np.maximum(h, 0.0, out=h)
+        h = np.matmul(h, w_out[:, None])
+        h += b_out[:, None]
+        np.tanh(h, out=h)
+        h *= self.bound[:, None]
+        return h.reshape(len(x), -1).astype(np.float32)
+
     def _forward(self, h: np.ndarray) -> np.ndarray:
         *hidden, (w_out, b_out) = self.layers
         for w, b in hidden:

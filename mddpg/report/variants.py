@@ -28,6 +28,7 @@ DEFAULT_POOL = (
     "train.checkpoint_every",
     "train.threads",
     "train.parallel_seeds",
+    "train.parallel_exact",
 )
 """Keys that do not split variants: the seed and where/how a run ran, not what it learnt."""
 

@@ -36,10 +36,10 @@ def stacked_actor(
     """The trained actors on normalised observations, each for ``repeat`` consecutive rows:
     row ``k * repeat + i`` acts as ``policies[k](normalize(obs))``."""
     stacked = StackedPolicy()
-    stacked.load([p for p in policies for _ in range(repeat)])
+    stacked.load(list(policies))
 
     def act(obs: np.ndarray) -> np.ndarray:
-        return stacked(normalize(obs))
+        return stacked.each_row(normalize(obs), repeat)
 
     return act
 

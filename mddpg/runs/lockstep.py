@@ -151,7 +151,8 @@ class SimGroup:
         self._probe: tuple[np.ndarray, ...] | None = None
         self._probed = np.zeros(self.n)
         fn = None if self.reward is None else self._rewards
-        kind = None if env0.solver is None else env0.solver.kind
+        solver = getattr(env0, "solver", None)
+        kind = None if solver is None else solver.kind
         self.sim = BatchedPegInHole(env0.task, env0.action_map, self.n, fn, mount_solver=kind)
         self._compliant = self.sim.mount is not None
         self._shared = len({id(e) for e in self.envs}) < self.n

@@ -323,3 +323,16 @@ def test_a_deep_copy_trains_like_the_original(manual):
         for k, v in getattr(agent, net).state_dict().items():
             torch.testing.assert_close(getattr(twin, net).state_dict()[k], v, rtol=0, atol=0)
     assert not torch.equal(twin.actor_target.state_dict()["body.0.0.weight"], target_before)
+
+
+def test_a_deep_copy_of_the_parts_keeps_the_explorer_on_the_copied_actor():
+    """What holds the agent's networks and is copied with it (the explorer's actor) holds the
+    copy's networks, not a third copy that no update reaches."""
+    from mddpg.config import compose_plain
+    from mddpg.runs.compose import build
+
+    parts = build(compose_plain("train", ["exploration=param"]))
+    twin = copy.deepcopy(parts)
+    assert twin.agent is not parts.agent
+    assert twin.explorer.actor is twin.agent.actor
+    assert next(twin.explorer.actor.parameters()) is next(twin.agent.actor.parameters())

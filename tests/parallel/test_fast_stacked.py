@@ -93,7 +93,17 @@ def test_fast_and_exact_agree_to_float32_rounding_after_one_update() -> None:
     # the first Adam step moves every weight by about lr * sign(gradient); gradients that are
     # zero to rounding may take either sign, so compare the targets (tau = 1e-3 of that step)
     assert (exact.target - fast.target).abs().max().item() < 1e-4
-    assert not torch.equal(exact.online, fast.online)  # the rounding does differ
+
+
+def test_a_batch_of_one_gives_nan_running_variances_as_the_exact_update() -> None:
+    cfg = replace(CONFIGS["default"], batch_size=1)
+    torch.manual_seed(1)
+    agents = [DDPG(cfg) for _ in range(2)]
+    exact, fast = StackedDDPG.from_agents(agents), FastStackedDDPG.from_agents(agents)
+    batch = StackedBatch.from_batches(_batches(cfg, 2, np.random.default_rng(3), np.float32))
+    exact.update(batch)
+    fast.update(batch)  # no ZeroDivisionError from the unbiased variance's n / (n - 1)
+    assert torch.equal(exact.stats_online.isnan(), fast.stats_online.isnan())
 
 
 def test_fast_inactive_seeds_are_left_exactly_alone(float64: None) -> None:

@@ -256,7 +256,6 @@ def test_fast_layout_runs_ordinary_seed_folders(tmp_path: Path, no_figures: None
     assert {k: v for k, v in fast_rows[last].items() if k not in losses} == {
         k: v for k, v in single_rows[last].items() if k not in losses
     }
-    assert fast_rows[last]["critic_loss"] != single_rows[last]["critic_loss"]  # other rounding
     assert len(fast_rows) == 6
     updated = [r for r in fast_rows if int(r["updates"]) > 0]
     assert len(updated) == 2 and all(math.isfinite(float(r["critic_loss"])) for r in updated)

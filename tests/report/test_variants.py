@@ -110,3 +110,20 @@ def test_a_pool_key_of_no_run_is_refused_with_a_hint(tmp_path: Path) -> None:
         check_pool(["sed"], runs, "src")
     assert str(err.value).startswith("src: pool: found 'sed', a key of none of the runs' composed")
     assert str(err.value).endswith("(did you mean 'seed'?)")
+
+
+def test_the_report_config_pools_runs_older_than_its_pool_keys(tmp_path: Path) -> None:
+    """Runs trained before ``train.parallel_exact`` existed (no such key in their configs) are
+    reported with conf/report.yaml's pool, not refused as a misspelt pool key."""
+    import yaml
+
+    from mddpg.config import REPO_ROOT
+    from mddpg.report.variants import check_pool
+
+    old = config(seed=0)
+    old["train"].pop("parallel_exact", None)
+    make_run(tmp_path / "old", old)
+    runs, _ = discover([tmp_path])
+    pool = yaml.safe_load((REPO_ROOT / "conf" / "report.yaml").read_text())["pool"]
+    assert "train.parallel_exact" in pool
+    check_pool(pool, runs, "src")
