@@ -206,38 +206,17 @@ class FastStackedDDPG(StackedDDPG):
     def _pass_types(self) -> tuple[type, type, type]:
         return _FastBlock, _FastActor, _FastCritic
 
-    def _update(self, batch: StackedBatch, units: dict[str, Any], rows: list[int] | None = None):
-        cfg = self.cfg
-        actor, critic = self._passes[("actor", "online")], self._passes[("critic", "online")]
-        actor_t, critic_t = self._passes[("actor", "target")], self._passes[("critic", "target")]
+    _Q_AXIS = 1  # Q is (S, 1, n)
+
+    def _batch_tensors(self, batch: StackedBatch) -> tuple[Tensor, ...]:
         dt = self.online.dtype
-        obs, next_obs = _feature_major(batch.obs, dt), _feature_major(batch.next_obs, dt)
-        action = _feature_major(batch.action, dt)
-        reward, term = _feature_major(batch.reward, dt), _feature_major(batch.terminated, dt)
-        n = obs.shape[2]
+        return tuple(
+            _feature_major(getattr(batch, f), dt)
+            for f in ("obs", "action", "reward", "next_obs", "terminated")
+        )
 
-        # Eq. 4 with the targets' running statistics; (S, n)
-        a_next = actor_t.forward(next_obs, train=False)[0]
-        q_next = critic_t.forward(next_obs, a_next, train=False)[0].squeeze(1)
-        y = reward + cfg.gamma * (1.0 - term) * q_next
+    def _seed_rows(self, t: Tensor) -> Tensor:
+        return t  # already (S, n)
 
-        q, cache = critic.forward(obs, action, train=True)
-        q = q.squeeze(1)
-        td = q - y
-        critic_loss = (td * td).sum(1) / n
-        critic.backward((td * (2.0 / n)).unsqueeze(1), cache)
-        if cfg.critic_l2 > 0.0:
-            for g, w in zip(critic.weight_grads, critic.weights, strict=True):
-                g.add_(w * cfg.critic_l2)
-        self._adam("critic", units)
-        critic.refresh()
-
-        # Eq. 5: actor in train mode, the updated critic with its running statistics
-        pi, actor_cache = actor.forward(obs, train=True)
-        q_pi, cache = critic.forward(obs, pi, train=False)
-        actor_loss = -q_pi.squeeze(1).mean(1)
-        actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
-        self._adam("actor", units)
-        actor.refresh()
-        self._after_steps(units, rows)
-        return torch.stack((critic_loss, actor_loss, q.mean(1)), dim=1)
+    def _sum_squares(self, td: Tensor) -> Tensor:
+        return (td * td).sum(1)

@@ -697,29 +697,42 @@ class StackedDDPG:
     def _online_stats(self) -> list[tuple[Tensor, Tensor]]:
         return [views["online"] for views in self._stats.values()]
 
+    # layout hooks of _update: activations (n, S, features) here; a subclass may hold another
+    _Q_AXIS = -1  # the axis of Q's single output column
+
+    def _batch_tensors(self, batch: StackedBatch) -> tuple[Tensor, ...]:
+        """obs, action, reward, next_obs, terminated as the passes take them."""
+        return tuple(
+            torch.from_numpy(np.ascontiguousarray(getattr(batch, f), np.float32))
+            for f in ("obs", "action", "reward", "next_obs", "terminated")
+        )
+
+    def _seed_rows(self, t: Tensor) -> Tensor:
+        """A per-sample quantity, (n, S) here, as (S, n) rows (each seed's batch contiguous)."""
+        return _per_seed(t)
+
+    def _sum_squares(self, td: Tensor) -> Tensor:
+        """(S,) sums of squares of each seed's TD errors, as DDPG.update adds them (a dot)."""
+        return torch.stack([torch.dot(r, r) for r in self._seed_rows(td)])
+
     def _update(self, batch: StackedBatch, units: dict[str, Any], rows: list[int] | None = None):
         cfg = self.cfg
         actor, critic = self._passes[("actor", "online")], self._passes[("critic", "online")]
         actor_t, critic_t = self._passes[("actor", "target")], self._passes[("critic", "target")]
-        obs = torch.from_numpy(np.ascontiguousarray(batch.obs, np.float32))
-        action = torch.from_numpy(np.ascontiguousarray(batch.action, np.float32))
-        reward = torch.from_numpy(np.ascontiguousarray(batch.reward, np.float32))
-        next_obs = torch.from_numpy(np.ascontiguousarray(batch.next_obs, np.float32))
-        term = torch.from_numpy(np.ascontiguousarray(batch.terminated, np.float32))
-        n = obs.shape[0]
+        obs, action, reward, next_obs, term = self._batch_tensors(batch)
+        n, qa = batch.obs.shape[0], self._Q_AXIS
 
         # Eq. 4: y = r + gamma (1 - terminated) Q'(s', pi'(s')), targets with running statistics
         a_next = actor_t.forward(next_obs, train=False)[0]
-        q_next = critic_t.forward(next_obs, a_next, train=False)[0].squeeze(-1)
-        y = reward + cfg.gamma * (1.0 - term) * q_next  # (n, S)
+        q_next = critic_t.forward(next_obs, a_next, train=False)[0].squeeze(qa)
+        y = reward + cfg.gamma * (1.0 - term) * q_next
 
         # critic regression onto y, batch statistics (per seed)
         q, cache = critic.forward(obs, action, train=True)
-        q = q.squeeze(-1)
+        q = q.squeeze(qa)
         td = q - y
-        rows_td = _per_seed(td)
-        critic_loss = torch.stack([torch.dot(r, r) for r in rows_td]) / n  # as DDPG.update
-        critic.backward((td * (2.0 / n)).unsqueeze(-1), cache)
+        critic_loss = self._sum_squares(td) / n  # as DDPG.update
+        critic.backward((td * (2.0 / n)).unsqueeze(qa), cache)
         if cfg.critic_l2 > 0.0:
             for g, w in zip(critic.weight_grads, critic.weights, strict=True):
                 g.add_(w * cfg.critic_l2)
@@ -729,12 +742,12 @@ class StackedDDPG:
         # Eq. 5: actor in train mode, the updated critic with its running statistics
         pi, actor_cache = actor.forward(obs, train=True)
         q_pi, cache = critic.forward(obs, pi, train=False)
-        actor_loss = -_per_seed(q_pi.squeeze(-1)).mean(1)
+        actor_loss = -self._seed_rows(q_pi.squeeze(qa)).mean(1)
         actor.backward(critic.action_grad(-1.0 / n, cache), actor_cache)
         self._adam("actor", units)
         actor.refresh()
         self._after_steps(units, rows)
-        return torch.stack((critic_loss, actor_loss, _per_seed(q).mean(1)), dim=1)
+        return torch.stack((critic_loss, actor_loss, self._seed_rows(q).mean(1)), dim=1)
 
     def _after_steps(self, units: dict[str, Any], rows: list[int] | None) -> None:
         """After both Adam steps: the batch-norm counts, the soft update, the running
