@@ -28,7 +28,7 @@ import torch
 from torch import Tensor, nn
 
 from mddpg.agent.kernels import Kernels
-from mddpg.agent.stacked import StackedBatch, StackedDDPG, _StackedActor, _StackedCritic
+from mddpg.agent.stacked import StackedBatch, StackedDDPG, _Block, _StackedActor, _StackedCritic
 
 __all__ = ["FastStackedDDPG"]
 
@@ -40,12 +40,11 @@ def _feature_major(x: np.ndarray, dtype: torch.dtype) -> Tensor:
     return t.contiguous()
 
 
-class _FastBlock:
-    """``Linear -> [BatchNorm1d] -> ReLU`` of S networks on ``(S, features, n)`` activations.
-
-    ``w`` (S, out, in) and ``b`` (S, out) are views of the stacked parameter buffer, ``gw``,
-    ``gb`` of the gradient buffer; with batch norm ``g``/``beta`` (S, out) and the running
-    ``mean``/``var`` (S, out).
+class _FastBlock(_Block):
+    """``Linear -> [BatchNorm1d] -> ReLU`` of S networks on ``(S, features, n)`` activations:
+    :class:`~mddpg.agent.stacked._Block`'s views, with the bias and the batch-norm parameters
+    shaped ``(S, out, 1)`` to broadcast over the batch columns and the running ``mean``/``var``
+    kept ``(S, out)``.
     """
 
     def __init__(
@@ -56,23 +55,16 @@ class _FastBlock:
         bn: nn.BatchNorm1d | None,
         kernels: Kernels,
     ) -> None:
-        self.w, self.b3 = p["w"], p["b"].unsqueeze(2)
-        self.gw, self.gb = grad["w"], grad["b"]
-        self.s, self.out = self.w.shape[0], self.w.shape[1]
-        self.bn = bn is not None
-        self._relu_backward = kernels.relu_backward
-        if bn is not None:
-            if not (bn.affine and bn.track_running_stats and bn.momentum is not None):
-                raise TypeError(f"expected an affine BatchNorm1d with running stats, got {bn}")
-            self.g, self.beta = p["g"], p["beta"]
-            self.g3, self.beta3 = self.g.unsqueeze(2), self.beta.unsqueeze(2)
-            self.gg, self.gbeta = grad["g"], grad["beta"]
+        super().__init__(p, grad, stats, bn, kernels)
+        self.b3 = self.b.unsqueeze(2)
+        if self.bn:
             assert stats is not None
+            self.g3, self.beta3 = self.g.unsqueeze(2), self.beta.unsqueeze(2)
             self.mean, self.var = stats
-            self.momentum, self.eps = float(bn.momentum), float(bn.eps)
 
     def refresh(self) -> None:
-        """Nothing to do: the passes read the parameter views directly."""
+        """Nothing to do: the passes read the parameter views directly (no contiguous copies
+        for a batch-norm kernel)."""
 
     def forward(self, x: Tensor, train: bool) -> tuple[Tensor, tuple]:
         """(S, in, n) -> (S, out, n) relu output and what the backward pass needs."""
