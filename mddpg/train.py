@@ -42,6 +42,7 @@ from mddpg.runs.files import (
     save_checkpoint,
 )
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule, train_loop
+from mddpg.runs.memory import keep_freed_memory
 from mddpg.schema import ConfigError, validate
 
 log = logging.getLogger("mddpg.train")
@@ -63,6 +64,7 @@ def train(
     from tqdm import tqdm
 
     out_dir.mkdir(parents=True, exist_ok=True)
+    keep_freed_memory()  # as a parallel run does (no number changes)
     asynchronous = bool(cfg["train"].get("async_updates"))
     from mddpg.robot.config import env_factory
 
