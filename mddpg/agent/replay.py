@@ -97,9 +97,7 @@ class ReplayBuffer:
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
         """Uniformly sample ``batch_size`` stored transitions (with replacement) using ``rng``."""
-        if self._size == 0:
-            raise ValueError("cannot sample from an empty replay buffer")
-        idx = rng.integers(0, self._size, size=batch_size)
+        idx = self._indices(batch_size, rng)
         # take(axis=0) gathers rows ~3x faster than fancy indexing here; same values
         return Batch(
             self.obs.take(idx, axis=0),
@@ -108,6 +106,19 @@ class ReplayBuffer:
             self.next_obs.take(idx, axis=0),
             self.terminated.take(idx),
         )
+
+    def sample_into(self, batch_size: int, rng: np.random.Generator, out: Batch) -> None:
+        """:meth:`sample` (the same draw from ``rng``, the same values) written into ``out``:
+        float32 arrays (batch_size, obs_dim), (batch_size, act_dim), (batch_size,),
+        (batch_size, obs_dim), (batch_size,), e.g. one seed's rows of a stacked batch."""
+        idx = self._indices(batch_size, rng)
+        for field in self._FIELDS:  # mode="clip": unbuffered; every index is in range
+            getattr(self, field).take(idx, axis=0, out=getattr(out, field), mode="clip")
+
+    def _indices(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
+        if self._size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        return rng.integers(0, self._size, size=batch_size)
 
     def state_dict(self) -> dict[str, Any]:
         """Copies of the stored transitions plus the write position (for checkpoints)."""

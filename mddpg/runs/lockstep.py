@@ -55,6 +55,7 @@ from mddpg.runs.loop import MetricsSink, Schedule, episode_seed
 
 __all__ = ["EnvGroup", "LoopGroup", "Lockstep", "SimGroup", "lockstep_train_loop"]
 
+_BATCH_FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
 INFO_KEYS = (
     "depth",
     "f_max",
@@ -455,20 +456,26 @@ class Lockstep:
         if updates == 0 or not ready.any():
             return [(0, {}) for _ in range(n)]
         cfg = self.agents[0].cfg.net
-        blank = Batch(
-            np.zeros((batch, cfg.obs_dim), np.float32),
-            np.zeros((batch, cfg.act_dim), np.float32),
-            np.zeros(batch, np.float32),
-            np.zeros((batch, cfg.obs_dim), np.float32),
-            np.zeros(batch, np.float32),
+        # seed-major (S, batch, ...) arrays, each seed's replay sampled into its rows (the
+        # rows of seeds that are not ready stay zero); the update reads them as (batch, S, ...)
+        rows = Batch(
+            np.zeros((n, batch, cfg.obs_dim), np.float32),
+            np.zeros((n, batch, cfg.act_dim), np.float32),
+            np.zeros((n, batch), np.float32),
+            np.zeros((n, batch, cfg.obs_dim), np.float32),
+            np.zeros((n, batch), np.float32),
         )
+        stacked = StackedBatch(*(np.swapaxes(getattr(rows, f), 0, 1) for f in _BATCH_FIELDS))
+        samplers = [
+            (p.replay, p.sample_rng, Batch(*(getattr(rows, f)[k] for f in _BATCH_FIELDS)))
+            for k, p in enumerate(self.parts)
+            if ready[k]
+        ]
         history = np.zeros((updates, n, 3))
         for u in range(updates):
-            batches = [
-                p.replay.sample(batch, p.sample_rng) if ready[k] else blank
-                for k, p in enumerate(self.parts)
-            ]
-            history[u] = self.stacked.update(StackedBatch.from_batches(batches), ready)
+            for replay, rng, out in samplers:
+                replay.sample_into(batch, rng, out)
+            history[u] = self.stacked.update(stacked, ready)
         self.stacked.export_actors(self.agents)
         out: list[tuple[int, dict[str, float]]] = []
         for k in range(n):

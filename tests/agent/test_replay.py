@@ -56,3 +56,31 @@ def test_sample_uses_rng_indices_and_state_round_trip():
 def test_empty_sample_raises():
     with pytest.raises(ValueError, match="empty"):
         ReplayBuffer().sample(1, np.random.default_rng(0))
+
+
+def test_sample_into_draws_and_writes_what_sample_returns():
+    buf = ReplayBuffer(obs_dim=2, act_dim=1, capacity=10)
+    for i in range(7):
+        buf.add(*_t(i))
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    rows = [np.full((3, 4, 2), -1.0, np.float32), np.full((3, 4, 1), -1.0, np.float32)]
+    rows += [np.full((3, 4), -1.0, np.float32)]
+    rows += [np.full((3, 4, 2), -1.0, np.float32), np.full((3, 4), -1.0, np.float32)]
+    from mddpg.agent.replay import Batch
+
+    for _ in range(3):  # each call the next draw of the generator, as sample's
+        expected = buf.sample(4, rng_a)
+        buf.sample_into(4, rng_b, Batch(*(r[1] for r in rows)))
+        fields = ("obs", "action", "reward", "next_obs", "terminated")
+        for field, r in zip(fields, rows, strict=True):
+            np.testing.assert_array_equal(r[1], getattr(expected, field))
+            assert (r[0] == -1.0).all() and (r[2] == -1.0).all()  # other rows untouched
+    assert rng_a.bit_generator.state == rng_b.bit_generator.state
+
+
+def test_sample_into_an_empty_buffer_is_refused():
+    from mddpg.agent.replay import Batch
+
+    out = Batch(*(np.zeros((2, 2), np.float32) for _ in range(5)))
+    with pytest.raises(ValueError, match="empty replay"):
+        ReplayBuffer(obs_dim=2, act_dim=1, capacity=3).sample_into(2, np.random.default_rng(0), out)
