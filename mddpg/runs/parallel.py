@@ -25,6 +25,7 @@ import copy
 import csv
 import logging
 import math
+import re
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -47,6 +48,7 @@ from mddpg.runs.files import (
 )
 from mddpg.runs.lockstep import Lockstep, lockstep_train_loop
 from mddpg.runs.loop import METRIC_COLUMNS, Schedule
+from mddpg.runs.memory import keep_freed_memory
 from mddpg.schema import exception_line
 
 log = logging.getLogger("mddpg.train")
@@ -124,15 +126,40 @@ def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return cfg, states
 
 
-def _write_seed_hydra(folder: Path, cfg: Mapping[str, Any], seed: int, parent: Path) -> None:
+class _SeedYaml:
+    """The seeds' ``.hydra/config.yaml`` texts: the first config rendered by OmegaConf, the
+    next ones (configs equal to it but for ``seed``, as :func:`seed_config` makes them) that
+    text with its top-level ``seed:`` line replaced; any other config rendered in full (saves
+    ~0.2 s a seed)."""
+
+    def __init__(self) -> None:
+        self._first: tuple[dict[str, Any], int, str] | None = None
+
+    def __call__(self, cfg: Mapping[str, Any], seed: int) -> str:
+        from omegaconf import OmegaConf
+
+        cfg = dict(cfg)
+        if self._first is not None:
+            first, first_seed, text = self._first
+            if {**cfg, "seed": first_seed} == first:
+                line = re.compile(rf"^seed: {first_seed}$", re.M)
+                return line.sub(f"seed: {int(seed)}", text)
+        text = OmegaConf.to_yaml(OmegaConf.create(cfg))
+        if len(re.findall(rf"^seed: {int(seed)}$", text, re.M)) == 1:
+            self._first = (copy.deepcopy(cfg), int(seed), text)
+        return text
+
+
+def _write_seed_hydra(
+    folder: Path, cfg: Mapping[str, Any], seed: int, parent: Path, render: _SeedYaml | None = None
+) -> None:
     """``.hydra/config.yaml`` (the seed's composed config) and ``.hydra/overrides.yaml`` (the
     parallel run's overrides without seed counts, plus ``seed=<seed>``) of a seed folder."""
     import yaml
-    from omegaconf import OmegaConf
 
     hydra = folder / ".hydra"
     hydra.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(hydra / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(dict(cfg))))
+    atomic_write_text(hydra / "config.yaml", (render or _SeedYaml())(cfg, seed))
     given: list[str] = []
     parent_file = parent / ".hydra" / "overrides.yaml"
     if parent_file.is_file():
@@ -161,6 +188,7 @@ def train_parallel(
 
     source = (sources or {}).get("app", "train config")
     check_parallel(cfg, source)
+    keep_freed_memory()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     t = cfg["train"]
@@ -210,10 +238,11 @@ def train_parallel(
         out_dir / MARKER,
         yaml.safe_dump({"seeds": seeds, "folders": [f.name for f in folders]}, sort_keys=False),
     )
+    render = _SeedYaml()
     for folder, c, s in zip(folders, cfgs, seeds, strict=True):
         folder.mkdir(parents=True, exist_ok=True)
         if resume_states is None or not (folder / ".hydra" / "config.yaml").is_file():
-            _write_seed_hydra(folder, c, s, out_dir)  # a resumed run keeps its own (as Hydra)
+            _write_seed_hydra(folder, c, s, out_dir, render)  # a resumed run keeps its own
     sinks = [
         MetricsWriter(
             f / METRICS,

@@ -263,3 +263,19 @@ def test_fast_layout_runs_ordinary_seed_folders(tmp_path: Path, no_figures: None
     train_parallel(composed([*RUN, "train.parallel_exact=false", "train.episodes=8"]), out,
                    resume_states=states)  # fmt: skip
     assert len(_rows(seed_folder(out, 3) / "metrics.csv")) == 8
+
+
+def test_seed_configs_are_rendered_once_and_equal_a_full_render() -> None:
+    from omegaconf import OmegaConf
+
+    from mddpg.runs.parallel import _SeedYaml
+
+    cfg = composed(["train.parallel_seeds=3", "seed=11"])
+    render = _SeedYaml()
+    for s in (11, 12, 13, 111, 1):  # 1 and 111: a seed that is a prefix or a suffix of 11
+        text = render(seed_config(cfg, s), s)
+        assert text == OmegaConf.to_yaml(OmegaConf.create(seed_config(cfg, s)))
+        assert yaml.safe_load(text)["seed"] == s
+    other = seed_config(cfg, 12)
+    other["train"] = {**other["train"], "episodes": 7}  # differs beyond the seed: full render
+    assert yaml.safe_load(render(other, 12))["train"]["episodes"] == 7
