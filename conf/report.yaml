@@ -11,6 +11,8 @@ last_n: 100         # training episodes at the end of each run that score its fi
 window: 50          # episodes of the moving average of the learning curves
 min_runs: 5         # a comparison with fewer runs on a side is inconclusive
 traces: true        # draw the force traces (Figs. 11-12) of the claims with traces: true
+jobs: 2             # processes: 2 computes the claims' verdicts beside the tables and
+                    # curves (same numbers, ~20 s of a minute saved); 1: one process
 bootstrap:
   reps: 2000        # bootstrap resamples (rliable): more give steadier interval bounds, slower
   confidence: 0.95  # coverage of the intervals

@@ -79,6 +79,18 @@ class ConfigError(ValueError):
         where = f"{source}: {key}" if key else source
         super().__init__(f"{where}: {message}")
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled with its attributes, not through ``__init__`` (whose signature subclasses
+        change): the report's second process sends its errors back (mddpg.report.beside)."""
+        return (_rebuilt_error, (type(self), self.args, dict(self.__dict__)))
+
+
+def _rebuilt_error(cls: type[ConfigError], args: tuple, state: dict[str, Any]) -> ConfigError:
+    err = cls.__new__(cls)
+    err.args = args
+    err.__dict__.update(state)
+    return err
+
 
 class Invalid(ValueError):
     """Raised inside a model validator: ``key`` is relative to the model, ``message`` as above."""

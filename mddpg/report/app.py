@@ -42,6 +42,7 @@ class ReportAppSchema(Schema):
     window: Int = pydantic.Field(ge=1)
     min_runs: Int = pydantic.Field(ge=1)
     traces: Bool = True
+    jobs: Int = pydantic.Field(default=2, ge=1, le=2)
     bootstrap: BootstrapSchema
     pool: list[str] = []
 
@@ -70,6 +71,7 @@ def settings_of(c: ReportAppSchema, source: str) -> ReportSettings:
         traces=c.traces,
         pool=list(c.pool),
         source=source,
+        jobs=c.jobs,
     )
 
 

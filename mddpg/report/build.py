@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mddpg.report import provenance
+from mddpg.report.beside import Beside, beside
 from mddpg.report.claims import ClaimsFile, load_claims
 from mddpg.report.discovery import Skipped, discover
 from mddpg.report.document import Document, Figure, Section, Table, Text
@@ -35,7 +36,7 @@ from mddpg.report.tables import (
     write_csv,
 )
 from mddpg.report.variants import DEFAULT_POOL, Variant, check_distinct, check_pool, group
-from mddpg.report.verdicts import RULE, ClaimResult, Settings, evaluate
+from mddpg.report.verdicts import RULE, ClaimResult, Settings, check_keys, evaluate
 from mddpg.schema import ConfigError
 
 CSV_FILES = {
@@ -70,6 +71,7 @@ class ReportSettings:
     traces: bool = True
     pool: Sequence[str] = DEFAULT_POOL
     source: str = "conf/report.yaml"  # names the config in messages
+    jobs: int = 1  # processes: 2 computes the claims' verdicts beside the tables and curves
 
 
 def build_report(settings: ReportSettings, out: Path) -> Document:
@@ -99,15 +101,24 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
     check_distinct(runs, settings.source)
     variants = group(runs, settings.pool)
     verdict_settings = Settings(settings.last_n, settings.min_runs, settings.bootstrap)
-    results = (
-        evaluate(claims, claims_source, variants, verdict_settings, settings.pool)
-        if claims is not None
-        else []
-    )
+    pending: Beside[list[ClaimResult]] | None = None
+    if claims is not None:  # the verdicts (half the time) in a second process, with jobs: 2
+        check_keys(claims, claims_source, variants, settings.pool)  # its mistakes first
+        args = (claims, claims_source, variants, verdict_settings, settings.pool)
+        pending = beside(evaluate, *args) if settings.jobs > 1 else None
+        results = evaluate(*args) if pending is None else []
+    else:
+        results = []
     boot = settings.bootstrap
-    final = final_performance(variants, settings.last_n, boot)
-    tests = eval_rows(variants, boot)
-    curve_map = {v.id: curves(v, settings.window, boot) for v in variants}
+    try:
+        final = final_performance(variants, settings.last_n, boot)
+        tests = eval_rows(variants, boot)
+        curve_map = {v.id: curves(v, settings.window, boot) for v in variants}
+        if pending is not None:
+            results = pending.result()
+    finally:
+        if pending is not None:
+            pending.cancel()
     figures = _curve_figures(variants, results, curve_map, settings, out)
     traces = _traces(results, out) if settings.traces else []
 

@@ -77,3 +77,8 @@ def test_two_real_runs_make_a_report_with_traces(tmp_path: Path) -> None:
     page = (out / "index.html").read_text()
     assert page.count('src="data:image/png;base64,') == 3  # all curves, C3's curves, traces
     assert "training wall time" in page and "mddpg 0.1.0" in page
+    # jobs=2 (the default: the verdicts in a second process) and jobs=1 give the same numbers
+    args = ("runs=[sweep]", "bootstrap.reps=100", "min_runs=2", "last_n=5", "window=3")
+    run(tmp_path, "mddpg.report.app", *args, "out=rep1", "jobs=1", "traces=false")
+    for name in ("claims.csv", "comparisons.csv", "final_performance.csv", "curves.csv"):
+        assert (tmp_path / "rep1" / name).read_text() == (out / name).read_text(), name

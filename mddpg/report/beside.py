@@ -1,0 +1,104 @@
+"""One computation in a forked child process beside the caller's own work (``jobs: 2``).
+
+:func:`beside` forks; the child runs ``fn(*args)`` and sends the pickled result (or the
+exception it raised) through a pipe; :meth:`Beside.result` waits for it. With fork the child
+starts from the parent's memory (nothing is pickled on the way in), and numpy's global random
+state that rliable draws from is the child's own copy: :func:`mddpg.report.stats._conf_int`
+seeds it for every interval, so the numbers are those of the same call in the parent. Where
+fork is not available (not POSIX), ``fn`` runs in the caller at :meth:`Beside.result`.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import traceback
+from collections.abc import Callable
+from typing import Any, Generic, TypeVar
+
+__all__ = ["Beside", "beside"]
+
+T = TypeVar("T")
+
+
+class ChildError(RuntimeError):
+    """The child died without a result (killed, or its exception could not be pickled)."""
+
+
+class Beside(Generic[T]):
+    """A running (or, without fork, a deferred) ``fn(*args)``."""
+
+    def __init__(self, fn: Callable[..., T], args: tuple[Any, ...]) -> None:
+        self._fn, self._args = fn, args
+        self._pid: int | None = None
+        self._fd: int | None = None
+        if hasattr(os, "fork"):
+            read, write = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: never returns
+                os.close(read)
+                _child(write, fn, args)
+            os.close(write)
+            self._pid, self._fd = pid, read
+
+    def result(self) -> T:
+        """``fn(*args)``: the child's result, or its exception raised here."""
+        if self._pid is None:
+            return self._fn(*self._args)
+        assert self._fd is not None
+        fd, self._fd = self._fd, None
+        with os.fdopen(fd, "rb") as fh:
+            data = fh.read()
+        _, status = os.waitpid(self._pid, 0)
+        self._pid = None
+        if not data:
+            raise ChildError(f"the report's second process ended without a result ({status})")
+        try:
+            ok, value = pickle.loads(data)
+        except Exception as exc:  # noqa: BLE001 - e.g. an exception type that does not unpickle
+            text = f"the report's second process sent what cannot be read: {exc}"
+            raise ChildError(text) from None
+        if ok:
+            return value
+        raise value
+
+    def cancel(self) -> None:
+        """Stop the child (the caller failed first)."""
+        if self._pid is not None:
+            try:
+                os.kill(self._pid, signal.SIGKILL)
+                os.waitpid(self._pid, 0)
+            except ProcessLookupError:  # pragma: no cover - ended already
+                pass
+            self._pid = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+def _child(fd: int, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    code = 0
+    try:
+        try:
+            payload = pickle.dumps((True, fn(*args)), protocol=pickle.HIGHEST_PROTOCOL)
+        except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+            try:
+                payload = pickle.dumps((False, exc), protocol=pickle.HIGHEST_PROTOCOL)
+                pickle.loads(payload)  # what the parent will do with it
+            except Exception:  # noqa: BLE001 - an exception that does not round-trip
+                payload = pickle.dumps(
+                    (False, ChildError("".join(traceback.format_exception(exc)))),
+                    protocol=pickle.HIGHEST_PROTOCOL,
+                )
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+    except BaseException:  # noqa: BLE001 - the parent sees an empty pipe
+        code = 1
+    finally:
+        os._exit(code)  # no atexit handlers, no flushing of the parent's buffers
+
+
+def beside(fn: Callable[..., T], *args: Any) -> Beside[T]:
+    """Start ``fn(*args)`` in a child process (see the module docstring)."""
+    return Beside(fn, args)

@@ -1,0 +1,90 @@
+"""beside: one computation in a forked child, its result or its exception back in the parent."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from mddpg.report.beside import ChildError, beside
+from mddpg.schema import ConfigError
+
+
+def _draws(seed: int) -> tuple[int, np.ndarray]:
+    np.random.seed(seed)  # noqa: NPY002 - the global state rliable draws from
+    return os.getpid(), np.random.choice(10, 5)  # noqa: NPY002
+
+
+def test_the_result_comes_from_another_process_with_the_same_numbers() -> None:
+    job = beside(_draws, 3)
+    pid, child = job.result()
+    assert pid != os.getpid()
+    np.testing.assert_array_equal(child, _draws(3)[1])
+
+
+def test_a_large_result_passes_the_pipe() -> None:
+    big = beside(np.arange, 2_000_000).result()  # 16 MB, far above a pipe's buffer
+    assert big.shape == (2_000_000,) and big[-1] == 1_999_999
+
+
+def _config_error() -> None:
+    raise ConfigError("claims.yaml", "claims[0].metric", "found 'x'; allowed: a metric")
+
+
+def test_the_childs_exception_is_raised_in_the_parent() -> None:
+    with pytest.raises(ConfigError) as info:
+        beside(_config_error).result()
+    assert info.value.key == "claims[0].metric" and "allowed: a metric" in str(info.value)
+
+
+class _Unpicklable(Exception):
+    def __init__(self) -> None:
+        super().__init__("no")
+        self.handle = lambda: None  # a lambda does not pickle
+
+    def __reduce__(self):  # type: ignore[override]
+        raise TypeError("cannot pickle")
+
+
+def _raise_unpicklable() -> None:
+    raise _Unpicklable()
+
+
+def test_an_exception_that_does_not_pickle_arrives_as_text() -> None:
+    with pytest.raises(ChildError, match="_Unpicklable"):
+        beside(_raise_unpicklable).result()
+
+
+def _killed() -> None:
+    os.kill(os.getpid(), 9)
+
+
+def test_a_child_that_dies_is_an_error_not_a_hang() -> None:
+    with pytest.raises(ChildError, match="without a result"):
+        beside(_killed).result()
+
+
+def test_cancel_stops_a_running_child() -> None:
+    job = beside(time.sleep, 60)
+    t0 = time.perf_counter()
+    job.cancel()
+    job.cancel()  # again: nothing left to stop
+    assert time.perf_counter() - t0 < 5
+
+
+def test_config_errors_pickle_with_their_fields() -> None:
+    import pickle
+
+    from mddpg.fuzzy.errors import RuleTableError
+    from mddpg.runs.files import ResumeError
+
+    for err in (
+        ConfigError("a.yaml", "k", "found 1; allowed: 2"),
+        ResumeError("run/checkpoint.pt", "seed", "found 3; allowed: 4"),
+        RuleTableError("rules/reward/paper.yaml", "sets", "unknown input 'x'"),
+    ):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err) and str(back) == str(err)
+        assert (back.source, back.key, back.detail) == (err.source, err.key, err.detail)
