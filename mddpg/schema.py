@@ -86,7 +86,8 @@ class ConfigError(ValueError):
 
 
 def _rebuilt_error(cls: type[ConfigError], args: tuple, state: dict[str, Any]) -> ConfigError:
-    err = cls.__new__(cls)
+    # the not-found errors are also FileNotFoundError: OSError's __new__ is theirs
+    err = OSError.__new__(cls) if issubclass(cls, OSError) else cls.__new__(cls)
     err.args = args
     err.__dict__.update(state)
     return err

@@ -10,6 +10,7 @@ fork is not available (not POSIX), ``fn`` runs in the caller at :meth:`Beside.re
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import signal
@@ -35,7 +36,12 @@ class Beside(Generic[T]):
         self._fd: int | None = None
         if hasattr(os, "fork"):
             read, write = os.pipe()
-            pid = os.fork()
+            try:
+                pid = os.fork()
+            except OSError:  # no process to be had (EAGAIN, ENOMEM): run in the caller
+                os.close(read)
+                os.close(write)
+                return
             if pid == 0:  # the child: never returns
                 os.close(read)
                 _child(write, fn, args)
@@ -50,7 +56,7 @@ class Beside(Generic[T]):
         fd, self._fd = self._fd, None
         with os.fdopen(fd, "rb") as fh:
             data = fh.read()
-        _, status = os.waitpid(self._pid, 0)
+        status = _reap(self._pid)
         self._pid = None
         if not data:
             raise ChildError(f"the report's second process ended without a result ({status})")
@@ -66,15 +72,21 @@ class Beside(Generic[T]):
     def cancel(self) -> None:
         """Stop the child (the caller failed first)."""
         if self._pid is not None:
-            try:
+            with contextlib.suppress(ProcessLookupError):  # ended already
                 os.kill(self._pid, signal.SIGKILL)
-                os.waitpid(self._pid, 0)
-            except ProcessLookupError:  # pragma: no cover - ended already
-                pass
+            _reap(self._pid)
             self._pid = None
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
+
+
+def _reap(pid: int) -> int | None:
+    """The child's exit status (None where it was reaped already, e.g. SIGCHLD ignored)."""
+    try:
+        return os.waitpid(pid, 0)[1]
+    except ChildProcessError:
+        return None
 
 
 def _child(fd: int, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
@@ -83,6 +95,12 @@ def _child(fd: int, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
         try:
             payload = pickle.dumps((True, fn(*args)), protocol=pickle.HIGHEST_PROTOCOL)
         except BaseException as exc:  # noqa: BLE001 - sent to the parent, raised there
+            # the traceback does not pickle: its text rides along as a note, which a bug's
+            # traceback in the parent prints (a ConfigError's one-line message leaves it out)
+            exc.add_note(
+                "In the report's second process:\n"
+                + "".join(traceback.format_tb(exc.__traceback__))
+            )
             try:
                 payload = pickle.dumps((False, exc), protocol=pickle.HIGHEST_PROTOCOL)
                 pickle.loads(payload)  # what the parent will do with it

@@ -71,7 +71,7 @@ class ReportSettings:
     traces: bool = True
     pool: Sequence[str] = DEFAULT_POOL
     source: str = "conf/report.yaml"  # names the config in messages
-    jobs: int = 1  # processes: 2 computes the claims' verdicts beside the tables and curves
+    jobs: int = 2  # processes: 2 computes the claims' verdicts beside the tables and curves
 
 
 def build_report(settings: ReportSettings, out: Path) -> Document:

@@ -265,17 +265,27 @@ def test_fast_layout_runs_ordinary_seed_folders(tmp_path: Path, no_figures: None
     assert len(_rows(seed_folder(out, 3) / "metrics.csv")) == 8
 
 
-def test_seed_configs_are_rendered_once_and_equal_a_full_render() -> None:
+def test_seed_configs_are_rendered_once_and_equal_a_full_render(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     from omegaconf import OmegaConf
 
     from mddpg.runs.parallel import _SeedYaml
 
     cfg = composed(["train.parallel_seeds=3", "seed=11"])
+    full = {
+        s: OmegaConf.to_yaml(OmegaConf.create(seed_config(cfg, s))) for s in (11, 12, 13, 111, 1)
+    }
+    renders = []
+    to_yaml = OmegaConf.to_yaml
+    monkeypatch.setattr(OmegaConf, "to_yaml", lambda c: renders.append(1) or to_yaml(c))
     render = _SeedYaml()
     for s in (11, 12, 13, 111, 1):  # 1 and 111: a seed that is a prefix or a suffix of 11
         text = render(seed_config(cfg, s), s)
-        assert text == OmegaConf.to_yaml(OmegaConf.create(seed_config(cfg, s)))
+        assert text == full[s]
         assert yaml.safe_load(text)["seed"] == s
+    assert len(renders) == 1  # the first seed's; the others are its text with the seed swapped
     other = seed_config(cfg, 12)
     other["train"] = {**other["train"], "episodes": 7}  # differs beyond the seed: full render
     assert yaml.safe_load(render(other, 12))["train"]["episodes"] == 7
+    assert len(renders) == 2

@@ -1,9 +1,19 @@
 """keep_freed_memory: glibc keeps freed blocks instead of page-faulting them in again."""
 
+import os
+import platform
 import subprocess
 import sys
 
+import pytest
+
 from mddpg.runs.memory import keep_freed_memory
+
+pytestmark = pytest.mark.skipif(
+    platform.system() != "Linux" or platform.libc_ver()[0] != "glibc",
+    reason="glibc's malloc settings",
+)
+TUNING = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "GLIBC_TUNABLES")
 
 ROUNDS = """
 import resource, sys
@@ -24,8 +34,9 @@ print((faults() - start) / 200)
 
 
 def _faults_per_round(mode: str) -> float:
-    out = subprocess.run(
-        [sys.executable, "-c", ROUNDS, mode], capture_output=True, text=True, timeout=120
+    env = {k: v for k, v in os.environ.items() if k not in (*TUNING, "LD_PRELOAD")}
+    out = subprocess.run(  # glibc as it comes: no tuning or other allocator from the caller
+        [sys.executable, "-c", ROUNDS, mode], capture_output=True, text=True, timeout=120, env=env
     )
     assert out.returncode == 0, out.stderr
     return float(out.stdout.strip().splitlines()[-1])
