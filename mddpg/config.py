@@ -197,6 +197,7 @@ def _eval_dir(run: Any) -> str:
 
 RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make a folder a run
 REPORT_MARKS = ("report.md", "index.html")  # what mddpg-report writes
+EVAL_MARKS = "eval_*episodes.csv"  # what mddpg-eval writes (a glob: one file per start)
 
 
 def marks_in(folder: Path, marks: Iterable[str]) -> list[str]:
@@ -225,8 +226,12 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
         return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
     if output_dir is not None:
         folder = Path(str(output_dir))
-        for what, marks in (("run", RUN_MARKS), ("report", REPORT_MARKS)):
-            found = marks_in(folder, marks)
+        evaluations = sorted(p.name for p in folder.glob(EVAL_MARKS))  # mddpg-eval's results
+        for what, found in (
+            ("run", marks_in(folder, RUN_MARKS)),
+            ("report", marks_in(folder, REPORT_MARKS)),
+            ("evaluation", evaluations[:3]),
+        ):
             if found:
                 from mddpg.schema import ConfigError
 
@@ -235,7 +240,8 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
                 raise ConfigError(
                     "command line",
                     key,
-                    f"found {folder}, which holds a {what} already ({', '.join(found)}); "
+                    f"found {folder}, which holds {'an' if what[0] in 'aeiou' else 'a'} {what} "
+                    f"already ({', '.join(found)}); "
                     f"allowed: a new folder (nothing of that {what} is changed{hint})",
                 )
         lock_run(folder, key)  # a run started into it a moment ago (no files yet) holds it

@@ -712,6 +712,29 @@ def test_no_command_writes_its_folder_over_a_run_or_a_report(tmp_path: Path) -> 
     assert {p: p.read_bytes() for p in kept} == kept
 
 
+def test_a_second_evaluation_into_an_explicit_folder_is_refused(tmp_path: Path) -> None:
+    """``mddpg-eval hydra.run.dir=<dir>`` twice: the second would replace the first's results
+    and its ``.hydra/``; refused in one line, every byte kept."""
+    run = tmp_path / "run"
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=3"], tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    ev = tmp_path / "ev"
+    args = [f"run={run}", "episodes=2", f"hydra.run.dir={ev}"]
+    done = run_cli(args, tmp_path, "mddpg.evaluate")
+    assert done.returncode == 0, done.stderr[-2000:]
+    kept = {p: p.read_bytes() for p in ev.rglob("*") if p.is_file() and p.suffix != ".log"}
+    assert ev / "eval_random_episodes.csv" in kept and ev / ".hydra" / "config.yaml" in kept
+    for extra in ([], ["start=robustness"]):  # the same start, or another one into that folder
+        again = run_cli([*args, *extra], tmp_path, "mddpg.evaluate")
+        assert again.returncode == 1, again.stderr[-2000:]
+        assert again.stderr.strip() == (
+            f"error: command line: hydra.run.dir: found {ev}, which holds an evaluation already "
+            "(eval_random_episodes.csv); allowed: a new folder (nothing of that evaluation is "
+            "changed)"
+        )
+    assert {p: p.read_bytes() for p in kept} == kept
+
+
 def test_a_copied_task_file_keeping_the_originals_name_is_warned() -> None:
     from mddpg.train import task_name_mismatch
 
