@@ -96,27 +96,57 @@ def setter_of(full_key: str) -> str | None:
     ``full_key`` (a dotted path of the composed config) or a node above it, as
     :func:`group_source` labels it; None when neither does (or outside a Hydra app). The
     variant first: it is composed after the experiment."""
+    for group in SETTING_GROUPS:
+        found = _global_file_setting(group, None, full_key)
+        if found is not None:
+            return found
+    return None
+
+
+COMPONENT_GROUPS = (  # (group, the node its files are composed under)
+    ("task", "task"),
+    ("reward", "reward"),
+    ("exploration", "exploration"),
+    ("rules/controller", "controller"),
+    ("rules/reward", "reward_rules"),
+    ("rules/exploration", "exploration_rules"),
+)
+
+
+def stray_global_of(full_key: str) -> tuple[str, str] | None:
+    """A chosen component file (``task=``, ``reward=``, a rule table, ...) whose first line is
+    ``# @package _global_`` and that sets ``full_key`` at the top of the config: (its label,
+    the node its keys belong under); None when no such file does."""
+    for group, node in COMPONENT_GROUPS:
+        found = _global_file_setting(group, node, full_key)
+        if found is not None:
+            return found, node
+    return None
+
+
+def _global_file_setting(group: str, package: str | None, full_key: str) -> str | None:
+    """The label of ``group``'s chosen file when it is ``@package _global_`` and sets
+    ``full_key`` or a node above it; else None (also outside a Hydra app)."""
     import yaml
     from hydra.core.hydra_config import HydraConfig
 
     if not HydraConfig.initialized():
         return None
     choices = HydraConfig.get().runtime.choices
-    for group in SETTING_GROUPS:
-        choice = choices.get(group)
-        if not choice or choice == "null":
-            continue
-        try:
-            path = find_file(group, choice)
-            text = path.read_text()
-            data = yaml.safe_load(text)
-        except (ConfigNotFoundError, OSError, UnicodeDecodeError, yaml.YAMLError):
-            continue
-        if "@package _global_" not in text.split("\n", 1)[0] or not isinstance(data, dict):
-            continue
-        keys = _dotted_keys({k: v for k, v in data.items() if k not in ("defaults", "hydra")})
-        if any(full_key == k or full_key.startswith(f"{k}.") for k in keys):
-            return _source_file(group, choice)
+    choice = (choices.get(f"{group}@{package}") if package else None) or choices.get(group)
+    if not choice or choice == "null":
+        return None
+    try:
+        path = find_file(group, choice)
+        text = path.read_text()
+        data = yaml.safe_load(text)
+    except (ConfigNotFoundError, OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    if "@package _global_" not in text.split("\n", 1)[0] or not isinstance(data, dict):
+        return None
+    keys = _dotted_keys({k: v for k, v in data.items() if k not in ("defaults", "hydra")})
+    if any(full_key == k or full_key.startswith(f"{k}.") for k in keys):
+        return _source_file(group, choice)
     return None
 
 

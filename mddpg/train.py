@@ -170,7 +170,7 @@ def blamed_on_setter(exc: ConfigError, sources: Mapping[str, str]) -> ConfigErro
     """``exc`` naming the chosen ``exp=`` / ``variant=`` file when that file set the wrong value
     (not the task or table file whose key it is, which holds another value); ``exc`` itself
     when the command line set it or no such file did."""
-    from mddpg.config import command_overrides, override_key, setter_of
+    from mddpg.config import command_overrides, override_key, setter_of, stray_global_of
 
     label = next((k for k, v in sources.items() if v == exc.source and k in _NODES), None)
     if label is None or not exc.key:
@@ -180,7 +180,19 @@ def blamed_on_setter(exc: ConfigError, sources: Mapping[str, str]) -> ConfigErro
     if any(override_key(o) in (full, *_parents(full)) for o in command_overrides()):
         return exc
     setter = setter_of(full)
-    return exc if setter is None else ConfigError(setter, full, exc.detail)
+    if setter is not None:
+        return ConfigError(setter, full, exc.detail)
+    stray = stray_global_of(full) if label == "app" and "unknown key" in exc.detail else None
+    if stray is not None:  # a task or table file whose header moved its keys to the top
+        where, under = stray
+        return ConfigError(
+            where,
+            full,
+            "found at the top of the config, where it is an unknown key: the file's first line "
+            f"'# @package _global_' puts its keys there; allowed: the file without that line "
+            f"(its keys then land under {under})",
+        )
+    return exc
 
 
 def _parents(key: str) -> list[str]:

@@ -735,6 +735,29 @@ def test_a_second_evaluation_into_an_explicit_folder_is_refused(tmp_path: Path) 
     assert {p: p.read_bytes() for p in kept} == kept
 
 
+@pytest.mark.parametrize(("group", "original", "key"), [("task", "dual_peg", "name"),
+                                                      ("reward", "fuzzy", "kind")])  # fmt: skip
+def test_a_component_file_headed_package_global_is_named_with_the_fix(
+    tmp_path: Path, group: str, original: str, key: str
+) -> None:
+    """A user's copy of a task or reward file that starts with ``# @package _global_`` (as
+    variant and exp files do): its keys land at the top of the config. The error names that
+    file and the header, not conf/train.yaml."""
+    from mddpg.resources import find_file
+
+    (tmp_path / "conf" / group).mkdir(parents=True)
+    text = find_file(group, original).read_text()
+    (tmp_path / "conf" / group / "mine.yaml").write_text("# @package _global_\n" + text)
+    result = run_cli([f"{group}=mine", *TINY, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        f"error: conf/{group}/mine.yaml: {key}: found at the top of the config, where it is an "
+        "unknown key: the file's first line '# @package _global_' puts its keys there; allowed: "
+        f"the file without that line (its keys then land under {group})"
+    )
+    assert not (tmp_path / "run" / "metrics.csv").exists()
+
+
 def test_a_copied_task_file_keeping_the_originals_name_is_warned() -> None:
     from mddpg.train import task_name_mismatch
 
