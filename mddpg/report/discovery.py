@@ -160,7 +160,23 @@ def _read_config(file: Path) -> dict[str, Any] | str:
         return str(exc)
     if not isinstance(config, dict):
         return f"{file}: not a mapping"
-    return config
+    return _resolved(config)
+
+
+def _resolved(config: dict[str, Any]) -> dict[str, Any]:
+    """``config`` with its interpolations resolved (Hydra saves ``.hydra/config.yaml`` as
+    composed: ``mddpg-train-sb3``'s ``sb3.gamma: ${agent.gamma}``); as saved where one does
+    not resolve here (a resolver of another program, a missing key)."""
+    if "${" not in repr(config):
+        return config
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        out = OmegaConf.to_container(OmegaConf.create(config), resolve=True)
+    except (OmegaConfBaseException, ValueError, TypeError):
+        return config
+    return out if isinstance(out, dict) else config
 
 
 def _start_of(file: Path, config: dict[str, Any]) -> str | None:

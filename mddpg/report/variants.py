@@ -139,12 +139,27 @@ def group(runs: Sequence[Run], pool: Iterable[str] = DEFAULT_POOL) -> list[Varia
     variants = list(by_hash.values())
     for v in variants:
         v.runs.sort(key=lambda r: (r.seed is None, r.seed or 0, str(r.path)))
-    for v, label in zip(variants, labels([v.config for v in variants]), strict=True):
+    named = [{ALGORITHM: algorithm_of(v.config), **v.config} for v in variants]
+    for v, label in zip(variants, labels(named), strict=True):
         v.label = label
     differing = differing_keys([v.config for v in variants])
     for v in variants:
-        v.differs = {k: v.config.get(k) for k in differing}
+        present = {k.split(".")[0] for k in v.config}
+        v.differs = {}
+        for k in differing:  # a node this variant has none of (sb3 of an MDDPG run): once
+            top = k.split(".")[0]
+            v.differs.update({top: None} if top not in present else {k: v.config.get(k)})
     return variants
+
+
+ALGORITHM = "algorithm.name"
+"""A key of the labels only (not of the configs or their hashes): ``mddpg``, or ``sb3.algo``
+for a run of ``mddpg-train-sb3`` (``td3``, ``sac``), so that mixed runs read as such."""
+
+
+def algorithm_of(config: Mapping[str, Any]) -> str:
+    """``mddpg`` or the Stable-Baselines3 algorithm of a flat run config."""
+    return str(config["sb3.algo"]) if "sb3.algo" in config else "mddpg"
 
 
 def _value(config: Mapping[str, Any], key: str) -> str:

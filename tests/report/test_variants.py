@@ -127,3 +127,30 @@ def test_the_report_config_pools_runs_older_than_its_pool_keys(tmp_path: Path) -
     pool = yaml.safe_load((REPO_ROOT / "conf" / "report.yaml").read_text())["pool"]
     assert "train.parallel_exact" in pool
     check_pool(pool, runs, "src")
+
+
+def test_mddpg_and_stable_baselines3_runs_are_labelled_by_algorithm(tmp_path: Path) -> None:
+    """mddpg-train runs beside mddpg-train-sb3 runs (an ``sb3`` node, saved by Hydra with its
+    interpolations ``${agent.gamma}``): labels name the algorithm, the values are resolved, and
+    the MDDPG variant's differs names the node it lacks once, not each of its keys."""
+    sb3 = {"algo": "td3", "gamma": "${agent.gamma}", "td3": {"policy_delay": 2}}
+    variants = _variants(
+        tmp_path,
+        [
+            config(seed=0),
+            config(seed=0, sb3=sb3, **{"agent.gamma": 0.9}),
+            config(seed=1, sb3={**sb3, "algo": "sac"}, **{"agent.gamma": 0.9}),
+        ],
+    )
+    assert [v.label for v in variants] == ["algorithm=mddpg", "algorithm=td3", "algorithm=sac"]
+    assert variants[1].config["sb3.gamma"] == 0.9  # resolved, as the run used it
+    assert variants[0].differs == {"agent.gamma": 0.95, "sb3": None}
+    assert variants[2].differs["sb3.algo"] == "sac"
+    alone = _variants(tmp_path / "alone", [config(seed=0), config(**{"reward.kind": "time"})])
+    assert [v.label for v in alone] == ["reward=fuzzy", "reward=time"]  # MDDPG only: as before
+
+
+def test_a_config_whose_interpolation_does_not_resolve_is_read_as_saved(tmp_path: Path) -> None:
+    cfg = config(seed=0, note="${not.a.key}")
+    (variant,) = _variants(tmp_path, [cfg])
+    assert variant.config["note"] == "${not.a.key}"
