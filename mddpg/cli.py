@@ -109,7 +109,7 @@ def _missing_option(exc: Any) -> str:
 
         options = list_names(group)
     if not (group and options):
-        return f"{missing}: no such config; {_first_line(str(exc))}"
+        return _bad_defaults_entry(missing, group, name, str(exc))
     given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
     shown = given[0] if given else f"{group}={name}"
     options = [o for o in options if ".hydra/" not in o]  # run folders under a searched one
@@ -129,6 +129,52 @@ def _missing_option(exc: Any) -> str:
 
 
 _SHOWN_OPTIONS = 40  # a group's options listed in an error at most
+
+
+def config_groups() -> list[str]:
+    """The config groups of every searched ``conf/`` (folders holding YAML files), and the
+    rule tables' ``rules/<kind>`` groups, sorted."""
+    from mddpg.resources import SUFFIXES, config_dirs, rules_dirs
+
+    found: set[str] = set()
+    for prefix, roots in (("", config_dirs()), ("rules/", rules_dirs())):
+        for root in roots:
+            for f in root.rglob("*"):
+                if f.suffix in SUFFIXES and f.is_file() and f.parent != root:
+                    found.add(prefix + f.parent.relative_to(root).as_posix())
+    return sorted(g for g in found if ".hydra" not in g and g != "report/claims")
+
+
+def _bad_defaults_entry(missing: str, group: str, name: str, message: str) -> str:
+    """A defaults-list entry (of a user's own config, say) that names no config: an unknown
+    group (``taks: dual_peg``), or no group at all (``task dual_peg``, without the colon)."""
+    import re
+
+    from mddpg.resources import _shown, config_dirs
+
+    groups = config_groups()
+    given = [a for a in sys.argv[1:] if group and _chooses(a, group, name)]
+    if given:  # +taks=dual_peg on the command line
+        return (
+            f"{given[0]}: no config group '{group}'; allowed: one of {', '.join(groups)}"
+            f"{did_you_mean(group, groups)}"
+        )
+    found = re.search(r"In '([^']+)'", message)
+    parent = found.group(1) if found else None
+    files = [d / f"{parent}.yaml" for d in config_dirs()] if parent else []
+    path = next((f for f in files if f.is_file()), None)
+    where = f"{_shown(path)}: defaults" if path else f"the defaults list of '{parent or '?'}'"
+    if group:  # 'taks: dual_peg' -> taks/dual_peg
+        return (
+            f"{where}: '{group}: {name}': no config group '{group}'; allowed: one of "
+            f"{', '.join(groups)}{did_you_mean(group, groups)}"
+        )
+    head, _, rest = missing.partition(" ")
+    hint = f" (did you mean '{head}: {rest.strip()}'?)" if head in groups and rest.strip() else ""
+    return (
+        f"{where}: '{missing}': no such config; allowed: an entry '<group>: <option>' "
+        f"(e.g. 'task: dual_peg') or the name of a config file{hint}"
+    )
 
 
 def _keyed_error(exc: BaseException, schema: Any) -> str | None:

@@ -758,6 +758,42 @@ def test_a_component_file_headed_package_global_is_named_with_the_fix(
     assert not (tmp_path / "run" / "metrics.csv").exists()
 
 
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        (
+            "taks: dual_peg",
+            "error: conf/train.yaml: defaults: 'taks: dual_peg': no config group 'taks'; allowed: "
+            "one of env, exp, exploration, hydra/launcher, reward, rules/controller, "
+            "rules/exploration, rules/reward, task, variant (did you mean 'task'?)",
+        ),
+        (
+            "task dual_peg",
+            "error: conf/train.yaml: defaults: 'task dual_peg': no such config; allowed: an entry "
+            "'<group>: <option>' (e.g. 'task: dual_peg') or the name of a config file (did you "
+            "mean 'task: dual_peg'?)",
+        ),
+    ],
+)
+def test_a_mistake_in_the_users_own_defaults_list_names_the_file(
+    tmp_path: Path, entry: str, message: str
+) -> None:
+    """A user's ``conf/train.yaml`` (``mddpg-init``'s copy) with a wrong defaults entry: one
+    line naming that file and the entry (Hydra's own text was "In 'train': Could not find
+    'taks/dual_peg'")."""
+    from mddpg.resources import find_file
+
+    text = find_file("", "train").read_text()
+    assert "  - task: dual_peg\n" in text
+    (tmp_path / "conf").mkdir()
+    (tmp_path / "conf" / "train.yaml").write_text(
+        text.replace("  - task: dual_peg\n", f"  - {entry}\n")
+    )
+    result = run_cli([*TINY, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == message
+
+
 def test_a_copied_task_file_keeping_the_originals_name_is_warned() -> None:
     from mddpg.train import task_name_mismatch
 
