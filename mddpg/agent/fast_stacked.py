@@ -28,6 +28,7 @@ import torch
 from torch import Tensor, nn
 
 from mddpg.agent.kernels import Kernels
+from mddpg.agent.replay import BATCH_FIELDS
 from mddpg.agent.stacked import StackedBatch, StackedDDPG, _Block, _StackedActor, _StackedCritic
 
 __all__ = ["FastStackedDDPG"]
@@ -202,10 +203,7 @@ class FastStackedDDPG(StackedDDPG):
 
     def _batch_tensors(self, batch: StackedBatch) -> tuple[Tensor, ...]:
         dt = self.online.dtype
-        return tuple(
-            _feature_major(getattr(batch, f), dt)
-            for f in ("obs", "action", "reward", "next_obs", "terminated")
-        )
+        return tuple(_feature_major(getattr(batch, f), dt) for f in BATCH_FIELDS)
 
     def _seed_rows(self, t: Tensor) -> Tensor:
         return t  # already (S, n)

@@ -31,10 +31,14 @@ class Batch:
         return len(self.reward)
 
 
+BATCH_FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
+"""The fields of a :class:`Batch` (and a replay's arrays), in order."""
+
+
 class ReplayBuffer:
     """FIFO ring buffer: once full, each new transition overwrites the oldest one."""
 
-    _FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
+    _FIELDS = BATCH_FIELDS
 
     def __init__(self, obs_dim: int = 12, act_dim: int = 6, capacity: int = 10_000) -> None:
         if capacity < 1:

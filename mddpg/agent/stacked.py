@@ -49,6 +49,7 @@ from mddpg.agent.ddpg import DDPG, DDPGConfig
 from mddpg.agent.flat import FlatLayout
 from mddpg.agent.kernels import Kernels, default_kernels
 from mddpg.agent.networks import Actor, Critic
+from mddpg.agent.replay import BATCH_FIELDS
 
 __all__ = ["StackedBatch", "StackedDDPG"]
 
@@ -79,12 +80,7 @@ class StackedBatch:
     @classmethod
     def from_batches(cls, batches: Sequence[Any]) -> StackedBatch:
         """Stack S batches of equal size along axis 1."""
-        return cls(
-            *(
-                np.stack([getattr(b, f) for b in batches], axis=1)
-                for f in ("obs", "action", "reward", "next_obs", "terminated")
-            )
-        )
+        return cls(*(np.stack([getattr(b, f) for b in batches], axis=1) for f in BATCH_FIELDS))
 
 
 def _stacked_views(buf: Tensor, layout: FlatLayout) -> list[Tensor]:
@@ -704,7 +700,7 @@ class StackedDDPG:
         """obs, action, reward, next_obs, terminated as the passes take them."""
         return tuple(
             torch.from_numpy(np.ascontiguousarray(getattr(batch, f), np.float32))
-            for f in ("obs", "action", "reward", "next_obs", "terminated")
+            for f in BATCH_FIELDS
         )
 
     def _seed_rows(self, t: Tensor) -> Tensor:

@@ -46,7 +46,7 @@ import numpy as np
 
 from mddpg.agent.fast_stacked import FastStackedDDPG
 from mddpg.agent.networks import FoldedPolicy, StackedPolicy
-from mddpg.agent.replay import Batch
+from mddpg.agent.replay import BATCH_FIELDS, Batch
 from mddpg.agent.stacked import StackedBatch, StackedDDPG
 from mddpg.envs.sim import REASONS, BatchedPegInHole, StepData
 from mddpg.exploration.batched import OUStack, ParamNoiseStack, param_distance_each
@@ -55,7 +55,6 @@ from mddpg.runs.loop import MetricsSink, Schedule, episode_seed
 
 __all__ = ["EnvGroup", "LoopGroup", "Lockstep", "SimGroup", "lockstep_train_loop"]
 
-_BATCH_FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
 INFO_KEYS = (
     "depth",
     "f_max",
@@ -465,9 +464,9 @@ class Lockstep:
             np.zeros((n, batch, cfg.obs_dim), np.float32),
             np.zeros((n, batch), np.float32),
         )
-        stacked = StackedBatch(*(np.swapaxes(getattr(rows, f), 0, 1) for f in _BATCH_FIELDS))
+        stacked = StackedBatch(*(np.swapaxes(getattr(rows, f), 0, 1) for f in BATCH_FIELDS))
         samplers = [
-            (p.replay, p.sample_rng, Batch(*(getattr(rows, f)[k] for f in _BATCH_FIELDS)))
+            (p.replay, p.sample_rng, Batch(*(getattr(rows, f)[k] for f in BATCH_FIELDS)))
             for k, p in enumerate(self.parts)
             if ready[k]
         ]
