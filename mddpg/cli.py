@@ -131,28 +131,14 @@ def _missing_option(exc: Any) -> str:
 _SHOWN_OPTIONS = 40  # a group's options listed in an error at most
 
 
-def config_groups() -> list[str]:
-    """The config groups of every searched ``conf/`` (folders holding YAML files), and the
-    rule tables' ``rules/<kind>`` groups, sorted."""
-    from mddpg.resources import SUFFIXES, config_dirs, rules_dirs
-
-    found: set[str] = set()
-    for prefix, roots in (("", config_dirs()), ("rules/", rules_dirs())):
-        for root in roots:
-            for f in root.rglob("*"):
-                if f.suffix in SUFFIXES and f.is_file() and f.parent != root:
-                    found.add(prefix + f.parent.relative_to(root).as_posix())
-    return sorted(g for g in found if ".hydra" not in g and g != "report/claims")
-
-
 def _bad_defaults_entry(missing: str, group: str, name: str, message: str) -> str:
     """A defaults-list entry (of a user's own config, say) that names no config: an unknown
     group (``taks: dual_peg``), or no group at all (``task dual_peg``, without the colon)."""
     import re
 
-    from mddpg.resources import _shown, config_dirs
+    from mddpg.resources import config_dirs, list_groups, shown_path
 
-    groups = config_groups()
+    groups = list_groups()
     given = [a for a in sys.argv[1:] if group and _chooses(a, group, name)]
     if given:  # +taks=dual_peg on the command line
         return (
@@ -163,7 +149,7 @@ def _bad_defaults_entry(missing: str, group: str, name: str, message: str) -> st
     parent = found.group(1) if found else None
     files = [d / f"{parent}.yaml" for d in config_dirs()] if parent else []
     path = next((f for f in files if f.is_file()), None)
-    where = f"{_shown(path)}: defaults" if path else f"the defaults list of '{parent or '?'}'"
+    where = f"{shown_path(path)}: defaults" if path else f"the defaults list of '{parent or '?'}'"
     if group:  # 'taks: dual_peg' -> taks/dual_peg
         return (
             f"{where}: '{group}: {name}': no config group '{group}'; allowed: one of "

@@ -115,7 +115,19 @@ def list_names(group: str) -> list[str]:
     return sorted({n for d in _group_dirs(group) for n in _names_in(d)})
 
 
-def _shown(path: Path) -> str:
+def list_groups() -> list[str]:
+    """The config groups of every searched ``conf/`` (folders holding YAML files) and the rule
+    tables' ``rules/<kind>`` groups, sorted (claims files and run folders left out)."""
+    found: set[str] = set()
+    for prefix, roots in (("", config_dirs()), ("rules/", rules_dirs())):
+        for root in roots:
+            for f in root.rglob("*"):
+                if f.suffix in SUFFIXES and f.is_file() and f.parent != root:
+                    found.add(prefix + f.parent.relative_to(root).as_posix())
+    return sorted(g for g in found if ".hydra" not in g and g != "report/claims")
+
+
+def shown_path(path: Path) -> str:
     """A path for messages: relative to the working directory when inside it."""
     try:
         return path.relative_to(Path.cwd().resolve()).as_posix() or "."
@@ -130,7 +142,7 @@ def _looked_in(group: str) -> str:
     for d in _group_dirs(group):
         names = _names_in(d)
         held = ", ".join(names) if names else ("nothing" if d.is_dir() else "no such folder")
-        parts.append(f"{_shown(d)} ({held})")
+        parts.append(f"{shown_path(d)} ({held})")
     kind = "rules" if group.strip("/").split("/")[0] == "rules" else "conf"
     missing = [r for r in user_roots() if not (r / kind).is_dir()]
     if os.environ.get(ENV_VAR, "").strip() and missing:
