@@ -5,6 +5,7 @@ Shape (Eq. 2 axis order; units in brackets)::
     kp:    {x, y, z [mm/N], rx, ry, rz [deg/Nm]}   # gains of a_e = Kp (F - F_ref), >= 0 (z > 0)
     f_ref: {x, y, z [N], rx, ry, rz [Nm]}          # on the pegs: z > 0 pushes into the hole
     b: [-]                                         # the policy's revision a lies in [-b, b]^6
+                                                   # (multiplicative: b < 1)
     step_limit: {translation [mm], rotation [deg]} # clamp of the executed motion per step
     mode: multiplicative | residual | direct       # how a is composed (default multiplicative)
     residual_scale: {x, y, z [mm], rx, ry, rz [deg]} or null   # c, per unit of a, > 0
@@ -118,6 +119,14 @@ class ControllerSchema(Schema):
         if self.mode == "direct":
             self._check_direct_range()
             return self  # kp and f_ref only give the expert estimate a_e: any values do
+        if self.mode == "multiplicative" and self.b >= 1.0:
+            raise Invalid(
+                "b",
+                f"found {describe(self.b)} with mode 'multiplicative'; allowed: a number < 1 "
+                "(a_bar = a_e (1 + a) with a in [-b, b]: with b >= 1 the policy can stop the P "
+                "controller (a = -1) or reverse it on every axis, so it no longer starts from a "
+                "working skill; the paper's b is 0.2; for a wider range use mode 'residual')",
+            )
         # the zero action runs the P controller: a_e_z = kp_z (F_z - f_ref_z) must move a free
         # peg (F = 0) down, so both must be positive
         if self.kp.z == 0.0:

@@ -21,7 +21,7 @@ f_ref:            # not given in the paper; the authors' code uses |Fz_ref| = 10
   rx: 0.0
   ry: 0.0
   rz: 0.0
-b: 0.2            # bound of the policy's revision, a in [-b, b] (Section V-B)
+b: 0.2            # bound of the policy's revision, a in [-b, b] (Section V-B); < 1 (multiplicative)
 step_limit:       # safety clamp on the executed motion per step (|a_bar| <= limit); our choice
   translation: 3.0   # mm
   rotation: 0.5      # deg

@@ -68,6 +68,8 @@ def test_shipped_tables_load():
         ("kp.z", 0.0, "the number 0.0", "a number > 0 (with kp.z = 0 neither"),
         ("f_ref.z", -100.0, "the number -100.0", "a number > 0 (the force pushing the pegs"),
         ("f_ref.z", 0, "the number 0", "with f_ref.z <= 0 a free peg does not descend"),
+        ("b", 1.0, "the number 1.0 with mode 'multiplicative'", "a number < 1 (a_bar = a_e"),
+        ("b", 2, "the number 2.0 with mode 'multiplicative'", "reverse it on every axis"),
     ],
 )
 def test_bad_value_is_one_line_with_key_found_allowed(key, value, found, allowed):
@@ -261,3 +263,13 @@ def test_hydra_overrides_of_mode_and_scale():
         )
         message = error_of(cfg.controller, source="rules/controller/paper_sim.yaml")
         assert message.startswith("rules/controller/paper_sim.yaml: residual_scale: found nothing")
+
+
+def test_b_below_one_in_multiplicative_mode_only():
+    """b >= 1 lets a = -b cancel or reverse a_e in a_bar = a_e (1 + a); the other modes scale a
+    by c and take any b > 0 (direct: within the step limit)."""
+    assert load_controller(with_("b", 0.999)).b == 0.999
+    assert load_controller({**moded("residual"), "b": 1.0}).b == 1.0
+    assert load_controller({**moded("residual"), "b": 3.0}).b == 3.0
+    direct = moded("direct", b=1.0, step_limit__translation=4.0)  # b c within the limit
+    assert load_controller(direct).b == 1.0
