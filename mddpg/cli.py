@@ -174,12 +174,19 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
     key = str(full_key)
     if "not in struct" in str(cause) or "Could not override" in str(exc):
         top = key.split(".", 1)[0]
-        if top in _KEYS_OF_GROUPS:
-            choice, file = _KEYS_OF_GROUPS[top]
+        groups = {**_KEYS_OF_GROUPS, **_APP_KEYS_OF_GROUPS.get(_config_name(), {})}
+        if top in groups:
+            choice, file = groups[top]
+            given = re.search(r"Could not override '([^']+)'", str(exc))
+            last = (given[1] if given else key).rsplit(".", 1)[-1]
+            own = [k for k in _schema_keys(schema, top) or [] if k not in groups]
+            hint = ""
+            if last in own:  # e.g. mddpg-eval eval.episodes=10: most likely episodes=10
+                hint = f"; or the command's own key (did you mean '{last}'?)"
             return (
                 f"{top}.*: in the composed config only with {choice} ({file}); "
                 f"allowed: add {choice} to the command line (also with resume=/run= of such a "
-                "run)"
+                f"run){hint}"
             )
         allowed = _schema_keys(schema, key)
         if allowed:
@@ -201,19 +208,30 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
     return f"{key}: {_first_line(getattr(cause, 'msg', None) or str(cause))}"
 
 
-def _app_file() -> str:
-    """``"conf/<config>.yaml with overrides: "``, the running command's config (whose keys an
-    override names), as a message prefix; ``""`` before Hydra has one."""
+def _config_name() -> str | None:
+    """The running command's config name (``train``, ``eval``, ...), if known."""
     from hydra.core.hydra_config import HydraConfig
 
     if not HydraConfig.initialized():
-        name = getattr(_app_file, "config_name", None)
-        return f"conf/{name}.yaml: " if name else ""
-    return f"conf/{HydraConfig.get().job.config_name}.yaml: "
+        return getattr(_app_file, "config_name", None)
+    return str(HydraConfig.get().job.config_name)
+
+
+def _app_file() -> str:
+    """``"conf/<config>.yaml: "``, the running command's config (whose keys an override
+    names), as a message prefix; ``""`` before Hydra has one."""
+    name = _config_name()
+    return f"conf/{name}.yaml: " if name else ""
 
 
 # top-level keys that a group option brings into the composed config -> (the choice, its file)
 _KEYS_OF_GROUPS = {"robot": ("env=robot", "conf/env/robot.yaml")}
+_APP_KEYS_OF_GROUPS = {  # the same, for one command's config
+    "eval": {
+        "eval": ("env=robot", "conf/env/robot.yaml"),
+        "train": ("env=robot", "conf/env/robot.yaml"),
+    },
+}
 
 
 def _chooses(arg: str, group: str, name: str) -> bool:
@@ -386,6 +404,19 @@ def check_no_chdir() -> None:
         )
 
 
+def _refused(line: str) -> SystemExit:
+    """The exit of a job its command refused: the job folder goes too when it holds only what
+    Hydra wrote for the job (:func:`mddpg.job_folder.discard_refused_job`)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from mddpg.job_folder import discard_refused_job
+
+    if HydraConfig.initialized():
+        hydra = HydraConfig.get()
+        discard_refused_job(hydra.job.name, hydra.runtime.output_dir)
+    return SystemExit(f"error: {line}")
+
+
 def hydra_app(
     config_name: str, schema: Any = None
 ) -> Callable[[Callable[[Any], Any]], Callable[[], Any]]:
@@ -420,14 +451,14 @@ def hydra_app(
                 check_no_chdir()
                 return task(cfg)
             except (ConfigError, RuleEvaluationError) as exc:  # exit here: Hydra would add a
-                raise SystemExit(f"error: {exc}") from None  # line of its own
+                raise _refused(str(exc)) from None  # line of its own
             except OmegaConfBaseException as exc:  # resolving the job's config (${oc.env:X})
-                raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
+                raise _refused(format_hydra_error(exc, schema)) from None
             except RuntimeError as exc:  # MDDPG_TORCH_KERNELS=foo (no Hydra "Error executing")
                 line = unknown_env_value(exc)
                 if line is None:
                     raise
-                raise SystemExit(f"error: {line}") from None
+                raise _refused(line) from None
             finally:
                 release_runs()  # a launcher's worker may run another job next
 

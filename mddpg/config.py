@@ -215,14 +215,22 @@ def _resume_dir(resume: Any, default: str) -> str:
 
     if resume and is_parallel_run(Path(str(resume))):
         return str(resume)
-    return str(run_folder(resume, "resume", "")) if resume else default
+    if resume:
+        return str(run_folder(resume, "resume", ""))
+    from mddpg.job_folder import note_missing
+
+    note_missing(Path(default).parent)  # e.g. outputs/train/ of a first run
+    return default
 
 
 def _eval_dir(run: Any) -> str:
     """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
+    from mddpg.job_folder import note_missing
     from mddpg.runs.files import run_folder
 
-    return str(run_folder(run, "conf/eval.yaml", "run"))
+    folder = run_folder(run, "conf/eval.yaml", "run")
+    note_missing(Path(folder) / "eval")  # the evaluations' folder of the run, if new
+    return str(folder)
 
 
 RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make a folder a run
@@ -242,20 +250,25 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
     run's: a :class:`~mddpg.schema.ConfigError` on ``key``, what the user set to that folder
     (``hydra.mode`` ``RUN``: hydra.run.dir, ``MULTIRUN``: hydra.sweep.dir, else as given).
     The folder's lock (:mod:`mddpg.runs.lock`) is taken here too, new or resumed: a folder
-    another process writes is refused."""
+    another process writes is refused. What the folder held before is recorded
+    (:func:`mddpg.job_folder.note_job_folder`) so that a refused command leaves nothing."""
     import time
 
     mode = str(key).removeprefix("RunMode.")
     key = {"RUN": "hydra.run.dir", "MULTIRUN": "hydra.sweep.dir"}.get(mode, str(key))
 
+    from mddpg.job_folder import note_job_folder
     from mddpg.runs.lock import lock_run
 
     if resume:
+        subdir = f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
         if output_dir is not None:  # a run still training elsewhere: refused
+            note_job_folder(Path(str(output_dir)), subdir)
             lock_run(Path(str(output_dir)), "resume")
-        return f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
+        return subdir
     if output_dir is not None:
         folder = Path(str(output_dir))
+        note_job_folder(folder, ".hydra")  # before anything is made there
         evaluations = sorted(p.name for p in folder.glob(EVAL_MARKS))  # mddpg-eval's results
         for what, found in (
             ("run", marks_in(folder, RUN_MARKS)),

@@ -259,7 +259,7 @@ def test_bad_values_get_one_clear_error(tmp_path: Path, args: list[str], message
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert result.stdout == ""  # nothing printed before the check
-    assert not (tmp_path / "run" / "metrics.csv").exists()
+    assert not (tmp_path / "run").exists()  # nor Hydra's .hydra/, log and lock of the job
 
 
 @pytest.mark.parametrize(
@@ -842,3 +842,45 @@ def test_did_you_mean_names_the_keys_a_short_name_is_a_word_of() -> None:
     assert did_you_mean("lr", keys) == " (did you mean 'actor_lr' or 'critic_lr'?)"
     assert did_you_mean("gama", keys) == " (did you mean 'gamma'?)"
     assert did_you_mean("zzz", keys) == ""
+
+
+def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte(
+    tmp_path: Path,
+) -> None:
+    """Hydra makes the job's folder, log and .hydra/ before the command's checks: a refused
+    ``mddpg-train`` (default folder or hydra.run.dir), ``mddpg-eval`` or ``mddpg-report``
+    leaves none of them; a refused ``resume=`` leaves the run as it was (no .hydra/resume_*)."""
+    for args in (["+unknown=x"], ["controller.b=1.5"], ["agent.batch_size=0"]):
+        result = run_cli([*args, *TINY], tmp_path)
+        assert result.returncode == 1 and result.stderr.startswith("error: "), result.stderr
+    assert not (tmp_path / "outputs").exists()  # made by the first of them, for nothing
+    run = tmp_path / "run"
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=3"], tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+
+    def files() -> dict[Path, bytes]:  # (.lock holds the pid of its last holder)
+        return {p: p.read_bytes() for p in run.rglob("*") if p.is_file() and p.name != ".lock"}
+
+    kept = files()
+    commands = [
+        ([f"resume={run}", "train.episodes=6", "agent.batch_size=0"], "mddpg.train"),
+        ([f"run={run}", "episodes=0"], "mddpg.evaluate"),
+        ([f"runs=[{run}]", f"out={tmp_path / 'report'}", "last_n=0"], "mddpg.report.app"),
+    ]
+    for args, module in commands:
+        result = run_cli(args, tmp_path, module)
+        assert result.returncode == 1 and result.stderr.startswith("error: "), result.stderr
+    assert files() == kept
+    assert not (run / "eval").exists() and not (tmp_path / "report").exists()
+
+
+def test_an_eval_key_given_to_mddpg_eval_names_its_own_key(tmp_path: Path) -> None:
+    """``mddpg-eval eval.episodes=10``: eval.* exists there only with env=robot; the error
+    says so and points at ``episodes`` (before: "eval: unknown key ... did you mean 'eval'")."""
+    result = run_cli(["run=somewhere", "eval.episodes=10"], tmp_path, "mddpg.evaluate")
+    assert result.returncode == 1
+    assert result.stderr.strip() == (
+        "error: eval.*: in the composed config only with env=robot (conf/env/robot.yaml); "
+        "allowed: add env=robot to the command line (also with resume=/run= of such a run); or "
+        "the command's own key (did you mean 'episodes'?)"
+    )
