@@ -5,7 +5,9 @@ exception it raised) through a pipe; :meth:`Beside.result` waits for it. With fo
 starts from the parent's memory (nothing is pickled on the way in), and numpy's global random
 state that rliable draws from is the child's own copy: :func:`mddpg.report.stats._conf_int`
 seeds it for every interval, so the numbers are those of the same call in the parent. Where
-fork is not available (not POSIX), ``fn`` runs in the caller at :meth:`Beside.result`.
+fork is not available or not safe, ``fn`` runs in the caller at :meth:`Beside.result`: only
+Linux forks here (macOS's system libraries, Accelerate among them, are not fork-safe once
+loaded, which is why Python there starts processes by spawn).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import contextlib
 import os
 import pickle
 import signal
+import sys
 import traceback
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
@@ -21,6 +24,11 @@ from typing import Any, Generic, TypeVar
 __all__ = ["Beside", "beside"]
 
 T = TypeVar("T")
+
+
+def forks() -> bool:
+    """Whether :func:`beside` forks here (Linux), rather than running in the caller."""
+    return sys.platform.startswith("linux") and hasattr(os, "fork")
 
 
 class ChildError(RuntimeError):
@@ -34,7 +42,7 @@ class Beside(Generic[T]):
         self._fn, self._args = fn, args
         self._pid: int | None = None
         self._fd: int | None = None
-        if hasattr(os, "fork"):
+        if forks():
             read, write = os.pipe()
             try:
                 pid = os.fork()

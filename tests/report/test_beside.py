@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import time
 from collections.abc import Iterator
 
@@ -67,6 +68,15 @@ def test_without_a_process_to_fork_it_runs_in_the_caller(monkeypatch: pytest.Mon
         raise BlockingIOError(11, "Resource temporarily unavailable")
 
     monkeypatch.setattr(os, "fork", no_fork)
+    pid, _ = beside(_draws, 1).result()
+    assert pid == os.getpid()
+
+
+def test_it_forks_only_on_linux(monkeypatch: pytest.MonkeyPatch) -> None:
+    """macOS (darwin) is not fork-safe once its system libraries are loaded: the caller runs
+    it there."""
+    assert beside(_draws, 1).result()[0] != os.getpid()  # (this suite runs on Linux)
+    monkeypatch.setattr(sys, "platform", "darwin")
     pid, _ = beside(_draws, 1).result()
     assert pid == os.getpid()
 
