@@ -20,4 +20,4 @@ hydra:
     chdir: false
   output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
-    dir: ${mddpg_eval_dir:${run}}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}   # inside the run
+    dir: ${mddpg_new_dir:${mddpg_eval_dir:${run}}/eval/${start}_${now:%Y-%m-%d_%H-%M-%S-%f}}  # in the run

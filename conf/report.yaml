@@ -12,7 +12,8 @@ window: 50          # episodes of the moving average of the learning curves
 min_runs: 5         # a comparison with fewer runs on a side is inconclusive
 traces: true        # draw the force traces (Figs. 11-12) of the claims with traces: true
 jobs: 2             # processes: 2 computes the claims' verdicts beside the tables and
-                    # curves (same numbers, ~20 s of a minute saved); 1: one process
+                    # curves (same numbers, ~20 s of a minute saved; a fork, on Linux only:
+                    # elsewhere as 1); 1: one process
 bootstrap:
   reps: 2000        # bootstrap resamples (rliable): more give steadier interval bounds, slower
   confidence: 0.95  # coverage of the intervals
@@ -33,5 +34,5 @@ hydra:
     chdir: false
     name: report      # the log file: <report folder>/report.log
   run:
-    dir: ${mddpg_or:${out},outputs/report/${now:%Y-%m-%d_%H-%M-%S-%f}}
+    dir: ${mddpg_new_dir:${mddpg_or:${out},outputs/report/${now:%Y-%m-%d_%H-%M-%S-%f}}}
   output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},out}  # not a run's folder

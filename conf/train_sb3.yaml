@@ -34,7 +34,7 @@ sb3:
 
 hydra:
   run:
-    dir: outputs/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${mddpg_new_dir:outputs/train_sb3/${now:%Y-%m-%d_%H-%M-%S-%f}}
   output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # refuses a run's folder
   callbacks:                 # a -m sweep into a folder holding one, or with a swept key of
     sweep_guard:             # no values, is refused before anything is written

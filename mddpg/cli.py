@@ -174,19 +174,25 @@ def _keyed_error(exc: BaseException, schema: Any) -> str | None:
     key = str(full_key)
     if "not in struct" in str(cause) or "Could not override" in str(exc):
         top = key.split(".", 1)[0]
-        groups = {**_KEYS_OF_GROUPS, **_APP_KEYS_OF_GROUPS.get(_config_name(), {})}
-        if top in groups:
-            choice, file = groups[top]
+        app_groups = _APP_KEYS_OF_GROUPS.get(_config_name() or "", {})
+        if top in app_groups:  # mddpg-eval eval.episodes=10: most likely episodes=10
             given = re.search(r"Could not override '([^']+)'", str(exc))
-            last = (given[1] if given else key).rsplit(".", 1)[-1]
-            own = [k for k in _schema_keys(schema, top) or [] if k not in groups]
-            hint = ""
-            if last in own:  # e.g. mddpg-eval eval.episodes=10: most likely episodes=10
-                hint = f"; or the command's own key (did you mean '{last}'?)"
+            name = given[1] if given else key
+            own = [
+                k
+                for k in _schema_keys(schema, top) or []
+                if k not in app_groups and k not in _KEYS_OF_GROUPS
+            ]
+            return (
+                f"{_app_file()}{name}: not a key of this command ({app_groups[top]}); allowed: "
+                f"one of {', '.join(own)}" + did_you_mean(name.rsplit(".", 1)[-1], own)
+            )
+        if top in _KEYS_OF_GROUPS:
+            choice, file = _KEYS_OF_GROUPS[top]
             return (
                 f"{top}.*: in the composed config only with {choice} ({file}); "
                 f"allowed: add {choice} to the command line (also with resume=/run= of such a "
-                f"run){hint}"
+                "run)"
             )
         allowed = _schema_keys(schema, key)
         if allowed:
@@ -226,10 +232,10 @@ def _app_file() -> str:
 
 # top-level keys that a group option brings into the composed config -> (the choice, its file)
 _KEYS_OF_GROUPS = {"robot": ("env=robot", "conf/env/robot.yaml")}
-_APP_KEYS_OF_GROUPS = {  # the same, for one command's config
+_APP_KEYS_OF_GROUPS = {  # one command's top-level keys that only a group option brings
     "eval": {
-        "eval": ("env=robot", "conf/env/robot.yaml"),
-        "train": ("env=robot", "conf/env/robot.yaml"),
+        "eval": "eval.* holds only eval.start, which env=robot sets (conf/env/robot.yaml)",
+        "train": "train.* holds env=robot's training settings, which mddpg-eval does not use",
     },
 }
 
@@ -412,8 +418,7 @@ def _refused(line: str) -> SystemExit:
     from mddpg.job_folder import discard_refused_job
 
     if HydraConfig.initialized():
-        hydra = HydraConfig.get()
-        discard_refused_job(hydra.job.name, hydra.runtime.output_dir)
+        discard_refused_job(HydraConfig.get().runtime.output_dir)
     return SystemExit(f"error: {line}")
 
 
@@ -433,6 +438,7 @@ def hydra_app(
         from omegaconf.errors import OmegaConfBaseException
 
         from mddpg.config import CONF_DIR, register_resolvers
+        from mddpg.job_folder import note_command_line
 
         register_resolvers()
         import warnings
@@ -474,6 +480,7 @@ def hydra_app(
                 listed = group_list_choice(sys.argv[1:])
                 if listed is not None:
                     raise SystemExit(f"error: {listed}")
+                note_command_line(sys.argv[1:])  # a new hydra.run.dir goes if refused
                 return hydra_main()
             except ConfigError as exc:
                 raise SystemExit(f"error: {exc}") from None

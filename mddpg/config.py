@@ -217,20 +217,35 @@ def _resume_dir(resume: Any, default: str) -> str:
         return str(resume)
     if resume:
         return str(run_folder(resume, "resume", ""))
-    from mddpg.job_folder import note_missing
-
-    note_missing(Path(default).parent)  # e.g. outputs/train/ of a first run
-    return default
+    return _new_dir(default)
 
 
 def _eval_dir(run: Any) -> str:
     """``hydra.run.dir`` of ``mddpg-eval``: inside the run folder, which must hold a checkpoint."""
-    from mddpg.job_folder import note_missing
     from mddpg.runs.files import run_folder
 
-    folder = run_folder(run, "conf/eval.yaml", "run")
-    note_missing(Path(folder) / "eval")  # the evaluations' folder of the run, if new
-    return str(folder)
+    return str(run_folder(run, "conf/eval.yaml", "run"))
+
+
+def _new_dir(path: Any) -> str:
+    """``${mddpg_new_dir:<path>}``: ``path``, a job's default folder, noted as missing (with
+    its missing parents) before Hydra makes it, so that a refused command removes it
+    (:mod:`mddpg.job_folder`)."""
+    from mddpg.job_folder import note_missing
+
+    note_missing(str(path))
+    return str(path)
+
+
+def _job_log() -> str | None:
+    """The running job's log file (``hydra.job_logging.handlers.file.filename``), if any."""
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        name = OmegaConf.select(HydraConfig.get(), "job_logging.handlers.file.filename")
+    except Exception:  # no Hydra job here (a test calling the resolver), no file handler
+        return None
+    return None if name is None else str(name)
 
 
 RUN_MARKS = ("metrics.csv", "checkpoint.pt", "parallel.yaml")  # files that make a folder a run
@@ -263,12 +278,12 @@ def _output_subdir(resume: Any, output_dir: Any = None, key: Any = "RUN") -> str
     if resume:
         subdir = f".hydra/resume_{time.strftime('%Y-%m-%d_%H-%M-%S')}"
         if output_dir is not None:  # a run still training elsewhere: refused
-            note_job_folder(Path(str(output_dir)), subdir)
+            note_job_folder(Path(str(output_dir)), subdir, _job_log())
             lock_run(Path(str(output_dir)), "resume")
         return subdir
     if output_dir is not None:
         folder = Path(str(output_dir))
-        note_job_folder(folder, ".hydra")  # before anything is made there
+        note_job_folder(folder, ".hydra", _job_log())  # before Hydra saves its configs there
         evaluations = sorted(p.name for p in folder.glob(EVAL_MARKS))  # mddpg-eval's results
         for what, found in (
             ("run", marks_in(folder, RUN_MARKS)),
@@ -301,6 +316,8 @@ def register_run_resolvers() -> None:
         OmegaConf.register_new_resolver("mddpg_eval_dir", _eval_dir)
     if not OmegaConf.has_resolver("mddpg_output_subdir"):
         OmegaConf.register_new_resolver("mddpg_output_subdir", _output_subdir)
+    if not OmegaConf.has_resolver("mddpg_new_dir"):
+        OmegaConf.register_new_resolver("mddpg_new_dir", _new_dir)
 
 
 def to_plain(cfg: DictConfig) -> dict:

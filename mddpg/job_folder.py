@@ -1,114 +1,156 @@
 """What a refused command leaves behind: nothing.
 
-Hydra makes a job's output folder (with its parents) and an empty ``<job>.log``, and saves
-``.hydra/`` (config, hydra and overrides YAML), before the command's own checks run. A command
-refused there (``mddpg-train +unknown=x``, ``controller.b=x``, ...) used to leave that folder,
-holding nothing of a run, in ``outputs/``: one per mistake. So:
+Hydra makes a job's output folder (with its parents) and its log file, and saves ``.hydra/``
+(config, hydra and overrides YAML), before the command's own checks run. A command refused
+there (``mddpg-train +unknown=x``, ``controller.b=x``, ...) used to leave that folder, holding
+nothing of a run, in ``outputs/``: one per mistake. So:
 
-* :func:`note_missing` (the ``hydra.run.dir`` resolvers, before Hydra makes anything) records
-  which parents of the job's folder do not exist yet;
+* :func:`note_missing` records the folders that do not exist yet, before Hydra makes them: the
+  default output folders (the ``hydra.run.dir`` resolvers, ``${mddpg_new_dir:...}``) and a
+  ``hydra.run.dir=`` given on the command line (:func:`note_command_line`);
 * :func:`note_job_folder` (the ``hydra.output_subdir`` resolver, before Hydra saves
-  ``.hydra/``) records whether the folder itself is new (holding only empty logs) and when the
-  job began;
-* :func:`discard_refused_job` (when the command refuses) removes what Hydra wrote for the job
-  and the folders it made, and only if the folder holds nothing else: a file that is not
-  Hydra's, a log with a line in it, or a file of an existing run changed since the job began
-  keeps the folder as it is.
+  ``.hydra/``) records the job: its folder, whether it was missing, its log file, and for a
+  resumed run the size and modification time of its files;
+* :func:`discard_refused_job` (when the command refuses) removes what Hydra wrote for the job.
+
+Only two cases are cleaned, and only when nothing else is there:
+
+* a folder the job made (found missing before Hydra made it), holding no more than Hydra's
+  ``.hydra/`` files, the job's empty log and the run lock: the folder goes, and so do the
+  parents made with it;
+* an existing run given ``resume=``: its ``.hydra/resume_<time>/`` (the job's own, holding
+  Hydra's files only) goes, if no file of the run changed since the job was recorded.
+
+Any other folder (an existing one given as ``hydra.run.dir``, a sweep's job folder) is left as
+Hydra made it. A failure while cleaning is ignored: the refusal's message is what counts.
 """
 
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-__all__ = ["discard_refused_job", "note_job_folder", "note_missing"]
+from mddpg.runs.lock import LOCK_FILE
+
+__all__ = [
+    "HYDRA_FILES",
+    "discard_refused_job",
+    "note_command_line",
+    "note_job_folder",
+    "note_missing",
+]
 
 HYDRA_FILES = ("config.yaml", "hydra.yaml", "overrides.yaml")  # what Hydra saves per job
+RUN_DIR_KEYS = ("hydra.run.dir",)  # command-line keys naming a job's folder
+
+Snapshot = dict[str, tuple[int, int]]  # relative path -> (size, mtime_ns)
 
 
 @dataclass(frozen=True)
 class _Job:
     folder: Path  # the job's output folder (absolute)
     subdir: str  # hydra.output_subdir, relative to the folder
-    made: tuple[Path, ...]  # the folders new when recorded, deepest first
-    began: float  # time.time() when the folder was recorded
+    made: tuple[Path, ...]  # the folders this job made, the job's own first, then its parents
+    log: Path | None  # the job's log file
+    files: Snapshot  # a resumed run's files (two levels deep) when the job was recorded
 
 
 _job: _Job | None = None  # this process's current job (a launcher's worker runs one at a time)
-_missing: set[Path] = set()  # folders found missing before Hydra made the job's folder
+_missing: set[Path] = set()  # folders found missing before Hydra made them
 
 
-def note_missing(folder: Path) -> None:
-    """Record which of ``folder`` and its parents do not exist yet (called by the
-    ``hydra.run.dir`` resolvers, before Hydra makes the job's folder with its parents): those
-    that turn out to hold the job's folder count as made by the job."""
-    p = Path(os.path.abspath(folder))
-    while not p.exists() and p != p.parent:
+def _absolute(path: str | Path) -> Path:
+    return Path(os.path.abspath(os.path.expanduser(str(path))))
+
+
+def note_missing(folder: str | Path) -> None:
+    """Record which of ``folder`` and its parents do not exist yet."""
+    p = _absolute(folder)
+    while not os.path.lexists(p) and p != p.parent:
         _missing.add(p)
         p = p.parent
 
 
-def note_job_folder(folder: Path, subdir: str) -> None:
-    """Record the job writing ``folder`` (its ``hydra.output_subdir`` ``subdir``) before
-    anything is made there; a second record of the folder (the resolver may run again) keeps
-    the first one's new folders and time."""
+def note_command_line(args: list[str]) -> None:
+    """:func:`note_missing` for a job folder given on the command line (``hydra.run.dir=X``)."""
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        if sep and key.lstrip("+") in RUN_DIR_KEYS and value.strip("'\""):
+            note_missing(value.strip("'\""))
+
+
+def _snapshot(folder: Path, depth: int = 2) -> Snapshot:
+    """(size, mtime_ns) of the regular files in ``folder`` and its subfolders to ``depth``
+    levels (a run's files, a parallel run's seed folders), symbolic links not followed."""
+    out: Snapshot = {}
+    stack = [(folder, 0)]
+    while stack:
+        d, level = stack.pop()
+        with os.scandir(d) as entries:
+            for e in entries:
+                if e.is_dir(follow_symlinks=False):
+                    if level + 1 < depth:
+                        stack.append((Path(e.path), level + 1))
+                elif e.is_file(follow_symlinks=False):
+                    st = e.stat(follow_symlinks=False)
+                    out[os.path.relpath(e.path, folder)] = (st.st_size, st.st_mtime_ns)
+    return out
+
+
+def note_job_folder(folder: str | Path, subdir: str, log: str | Path | None = None) -> None:
+    """Record the job writing ``folder`` (its ``hydra.output_subdir`` ``subdir``; ``log``, its
+    log file if known) before Hydra saves its configs there. A second record of the folder (the
+    resolver may run again) keeps the first one's findings."""
     global _job
-    folder = Path(os.path.abspath(folder))
+    folder = _absolute(folder)
     if _job is not None and _job.folder == folder:  # resolved again: what was new stays new
         _job = replace(_job, subdir=subdir)
         return
     made: list[Path] = []
-    if not folder.exists() or (folder.is_dir() and all(map(_empty_log, folder.iterdir()))):
-        made.append(folder)  # Hydra makes it, and its empty log, just before
-    p = folder.parent
-    while (p in _missing or not p.exists()) and p != p.parent:  # parents made for the job
-        made.append(p)
-        p = p.parent
+    if folder in _missing:
+        p = folder
+        while p in _missing:
+            made.append(p)
+            p = p.parent
     _missing.clear()
-    _job = _Job(folder, subdir, tuple(made), time.time())
+    files: Snapshot = {}
+    if not made and subdir != ".hydra" and folder.is_dir():  # a resumed run (small)
+        try:
+            files = _snapshot(folder)
+        except OSError:
+            files = {"?": (-1, -1)}  # unreadable: never matches, so nothing is removed
+    _job = _Job(folder, subdir, tuple(made), None if log is None else _absolute(log), files)
 
 
-def _empty_log(path: Path) -> bool:
-    return path.suffix == ".log" and path.is_file() and path.stat().st_size == 0
+def _entries(folder: Path) -> list[os.DirEntry[str]]:
+    with os.scandir(folder) as it:
+        return list(it)
 
 
-def _only_hydra_files(job: _Job, log: Path) -> bool:
-    """Whether ``job.folder`` holds nothing but what Hydra and the run lock wrote for it."""
+def _holds_only(folder: Path, names: set[str]) -> bool:
+    """Whether ``folder`` holds regular files named in ``names`` and nothing else."""
+    return all(e.is_file(follow_symlinks=False) and e.name in names for e in _entries(folder))
+
+
+def _made_folder_is_hydras_only(job: _Job) -> bool:
     saved = job.folder / job.subdir
-    for path in job.folder.rglob("*"):
-        if path.is_dir():
+    for e in _entries(job.folder):
+        path = Path(e.path)
+        if e.is_dir(follow_symlinks=False) and saved.is_relative_to(path):
+            continue  # checked below
+        if not e.is_file(follow_symlinks=False):
+            return False
+        if path == job.log and e.stat(follow_symlinks=False).st_size == 0:
             continue
-        if path.parent == saved and path.name in HYDRA_FILES:
-            continue
-        if path == log and (log.stat().st_size == 0 or not job.made):
-            continue  # an existing folder's log is kept below, whatever it holds
-        if path == job.folder / ".lock":
-            continue
-        if not job.made and path.stat().st_mtime < job.began:
-            continue  # an existing folder's own files, untouched by this job
-        return False
-    return True
+        if e.name != LOCK_FILE:
+            return False
+    return not saved.is_dir() or _holds_only(saved, set(HYDRA_FILES))
 
 
-def discard_refused_job(job_name: str | None = None, output_dir: str | None = None) -> bool:
-    """Remove what Hydra wrote for this process's job (``<subdir>/{config,hydra,overrides}.yaml``)
-    and, for a folder the job made, its empty ``<job_name>.log``, the ``.lock`` and the folders
-    themselves. Call it while the job still holds the folder's lock: a process that opens the
-    ``.lock`` meanwhile is refused, and a ``.lock`` it makes keeps the folder. Nothing is
-    removed when the folder holds anything else (see the module docstring). Returns whether
-    anything was removed. ``output_dir``: the job's folder (Hydra's ``runtime.output_dir``),
-    which must be the recorded one."""
-    global _job
-    job, _job = _job, None
-    if job is None or not job.folder.is_dir():
-        return False
-    if output_dir is not None and Path(os.path.abspath(output_dir)) != job.folder:
-        return False  # the record of another job (this one's folder was never recorded)
-    log = job.folder / f"{job_name}.log" if job_name else job.folder / ".none"
-    if not _only_hydra_files(job, log):
-        return False
+def _remove_saved(job: _Job) -> None:
+    """``<subdir>/{config,hydra,overrides}.yaml``, then ``<subdir>`` and its parents inside the
+    folder while they are empty."""
     saved = job.folder / job.subdir
     for name in HYDRA_FILES:
         (saved / name).unlink(missing_ok=True)
@@ -118,12 +160,47 @@ def discard_refused_job(job_name: str | None = None, output_dir: str | None = No
             (job.folder / part).rmdir()
         except OSError:
             break  # not empty: an existing run's own .hydra/
-    if job.made:  # a folder this job made: the rest is Hydra's and the lock's
-        log.unlink(missing_ok=True)
-        (job.folder / ".lock").unlink(missing_ok=True)
+
+
+def _discard(job: _Job) -> bool:
+    saved = job.folder / job.subdir
+    if job.made:
+        if not _made_folder_is_hydras_only(job):
+            return False
+        _remove_saved(job)
+        if job.log is not None:
+            job.log.unlink(missing_ok=True)
+        (job.folder / LOCK_FILE).unlink(missing_ok=True)  # (held by this process still)
         for folder in job.made:
             try:
                 folder.rmdir()
             except OSError:
-                break
+                break  # not empty: something else is there now
+        return True
+    if job.subdir == ".hydra" or not saved.is_dir() or not _holds_only(saved, set(HYDRA_FILES)):
+        return False  # an existing folder's own .hydra/ (Hydra wrote over it): left as it is
+    now = _snapshot(job.folder)
+    skip = {os.path.join(job.subdir, name) for name in HYDRA_FILES} | {LOCK_FILE}
+    if job.log is not None:  # (Hydra's handler may append to the run's own log)
+        skip.add(os.path.relpath(job.log, job.folder))
+    if {k: v for k, v in now.items() if k not in skip} != {
+        k: v for k, v in job.files.items() if k not in skip
+    }:
+        return False  # the run changed (or grew) since: the record of what changed it stays
+    _remove_saved(job)
     return True
+
+
+def discard_refused_job(output_dir: str | Path | None = None) -> bool:
+    """Remove what Hydra wrote for this process's job (see the module docstring); call it
+    while the job still holds its folder's lock (a process that opens the ``.lock`` meanwhile
+    is refused). ``output_dir``: the job's folder (Hydra's ``runtime.output_dir``), which must
+    be the recorded one. Returns whether anything was removed; never raises ``OSError``."""
+    global _job
+    job, _job = _job, None
+    if job is None or (output_dir is not None and _absolute(output_dir) != job.folder):
+        return False  # no record, or another job's (this one's folder was never recorded)
+    try:
+        return job.folder.is_dir() and _discard(job)
+    except OSError:  # a file that went away meanwhile, one that cannot be read, ...
+        return False

@@ -123,9 +123,10 @@ class ControllerSchema(Schema):
             raise Invalid(
                 "b",
                 f"found {describe(self.b)} with mode 'multiplicative'; allowed: a number < 1 "
-                "(a_bar = a_e (1 + a) with a in [-b, b]: with b >= 1 the policy can stop the P "
-                "controller (a = -1) or reverse it on every axis, so it no longer starts from a "
-                "working skill; the paper's b is 0.2; for a wider range use mode 'residual')",
+                "(a_bar = a_e (1 + a) with a in [-b, b]: with b = 1 the policy can stop the P "
+                "controller (a = -1) and with b > 1 reverse it, on every axis, so it no longer "
+                "starts from a working skill; the paper's b is 0.2; for a wider range use mode "
+                "'residual')",
             )
         # the zero action runs the P controller: a_e_z = kp_z (F_z - f_ref_z) must move a free
         # peg (F = 0) down, so both must be positive

@@ -21,7 +21,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any, Generic, TypeVar
 
-__all__ = ["Beside", "beside"]
+__all__ = ["Beside", "beside", "forks"]
 
 T = TypeVar("T")
 

@@ -69,7 +69,7 @@ def test_shipped_tables_load():
         ("f_ref.z", -100.0, "the number -100.0", "a number > 0 (the force pushing the pegs"),
         ("f_ref.z", 0, "the number 0", "with f_ref.z <= 0 a free peg does not descend"),
         ("b", 1.0, "the number 1.0 with mode 'multiplicative'", "a number < 1 (a_bar = a_e"),
-        ("b", 2, "the number 2.0 with mode 'multiplicative'", "reverse it on every axis"),
+        ("b", 2, "the number 2.0 with mode 'multiplicative'", "and with b > 1 reverse it"),
     ],
 )
 def test_bad_value_is_one_line_with_key_found_allowed(key, value, found, allowed):

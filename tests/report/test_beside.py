@@ -11,8 +11,10 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from mddpg.report.beside import ChildError, beside
+from mddpg.report.beside import ChildError, beside, forks
 from mddpg.schema import ConfigError
+
+needs_fork = pytest.mark.skipif(not forks(), reason="beside forks on Linux only")
 
 
 @pytest.fixture(autouse=True)
@@ -40,6 +42,7 @@ def _draws(seed: int) -> tuple[int, np.ndarray]:
         np.random.set_state(state)  # noqa: NPY002
 
 
+@needs_fork
 def test_the_result_comes_from_another_process_with_the_same_numbers() -> None:
     job = beside(_draws, 3)
     pid, child = job.result()
@@ -56,6 +59,7 @@ def _index_error() -> None:
     return [][1]
 
 
+@needs_fork
 def test_a_bugs_traceback_from_the_child_is_kept_as_a_note() -> None:
     with pytest.raises(IndexError) as info:
         beside(_index_error).result()
@@ -72,10 +76,11 @@ def test_without_a_process_to_fork_it_runs_in_the_caller(monkeypatch: pytest.Mon
     assert pid == os.getpid()
 
 
+@needs_fork
 def test_it_forks_only_on_linux(monkeypatch: pytest.MonkeyPatch) -> None:
     """macOS (darwin) is not fork-safe once its system libraries are loaded: the caller runs
     it there."""
-    assert beside(_draws, 1).result()[0] != os.getpid()  # (this suite runs on Linux)
+    assert beside(_draws, 1).result()[0] != os.getpid()
     monkeypatch.setattr(sys, "platform", "darwin")
     pid, _ = beside(_draws, 1).result()
     assert pid == os.getpid()
@@ -104,6 +109,7 @@ def _raise_unpicklable() -> None:
     raise _Unpicklable()
 
 
+@needs_fork
 def test_an_exception_that_does_not_pickle_arrives_as_text() -> None:
     with pytest.raises(ChildError, match="_Unpicklable"):
         beside(_raise_unpicklable).result()
@@ -113,11 +119,13 @@ def _killed() -> None:
     os.kill(os.getpid(), 9)
 
 
+@needs_fork
 def test_a_child_that_dies_is_an_error_not_a_hang() -> None:
     with pytest.raises(ChildError, match="without a result"):
         beside(_killed).result()
 
 
+@needs_fork
 def test_cancel_stops_a_running_child() -> None:
     job = beside(time.sleep, 50)
     pid = job._pid

@@ -875,12 +875,14 @@ def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte
 
 
 def test_an_eval_key_given_to_mddpg_eval_names_its_own_key(tmp_path: Path) -> None:
-    """``mddpg-eval eval.episodes=10``: eval.* exists there only with env=robot; the error
-    says so and points at ``episodes`` (before: "eval: unknown key ... did you mean 'eval'")."""
-    result = run_cli(["run=somewhere", "eval.episodes=10"], tmp_path, "mddpg.evaluate")
-    assert result.returncode == 1
-    assert result.stderr.strip() == (
-        "error: eval.*: in the composed config only with env=robot (conf/env/robot.yaml); "
-        "allowed: add env=robot to the command line (also with resume=/run= of such a run); or "
-        "the command's own key (did you mean 'episodes'?)"
-    )
+    """``mddpg-eval eval.episodes=10``: eval.* exists there only with env=robot (which sets
+    eval.start only); the error points at the command's own ``episodes`` (before: "eval:
+    unknown key ... did you mean 'eval'")."""
+    for given, mean in (("eval.episodes", "episodes"), ("eval.start", "start")):
+        result = run_cli(["run=somewhere", f"{given}=10"], tmp_path, "mddpg.evaluate")
+        assert result.returncode == 1
+        assert result.stderr.strip() == (
+            f"error: conf/eval.yaml: {given}: not a key of this command (eval.* holds only "
+            "eval.start, which env=robot sets (conf/env/robot.yaml)); allowed: one of run, "
+            f"episodes, start, seed, pose, env (did you mean '{mean}'?)"
+        )
