@@ -302,7 +302,12 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
         if wrong is not None:
             raise ConfigError(_label(sources, "task", "task"), *wrong)
     task.check_pose(app.eval.pose, _label(sources, "app", "train config"), "eval.pose")
-    controller = load_controller(cfg["controller"], source=_label(sources, "controller", None))
+    try:
+        controller = load_controller(cfg["controller"], source=sources.get("controller"))
+    except ConfigError as exc:  # a saved run's config (resume=, mddpg-eval): named as its node
+        if "controller" in sources or "app" not in sources:
+            raise
+        raise type(exc)(sources["app"], f"controller.{exc.key}", exc.detail) from None
     table = None
     if cfg["reward"].get("kind") == "fuzzy":
         from mddpg.fuzzy import load_rule_system

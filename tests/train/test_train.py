@@ -343,6 +343,18 @@ def test_check_config_names_the_key(override: str, message: str) -> None:
     assert message in str(info.value)
 
 
+def test_a_saved_runs_controller_mistake_names_the_runs_config_and_the_node() -> None:
+    """resume= and mddpg-eval check a run's saved config labelled only as the app file: a
+    controller mistake there is ``<file>: controller.<key>`` (before: ``<mapping>: <key>``)."""
+    cfg = composed(["controller.b=1.5"])
+    with pytest.raises(ConfigError) as info:
+        check_config(cfg, {"app": "run/.hydra/config.yaml (resumed run)"})
+    assert str(info.value).startswith(
+        "run/.hydra/config.yaml (resumed run): controller.b: found the number 1.5 with mode "
+        "'multiplicative'; allowed: a number < 1"
+    )
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
