@@ -410,15 +410,35 @@ def check_no_chdir() -> None:
         )
 
 
-def _refused(line: str) -> SystemExit:
+class JobRefused(Exception):
+    """A job of a sweep (``-m``) that its command refused: raised as a job's failure, so that
+    Hydra's launcher lets the sweep's other jobs run to their end (a ``SystemExit`` in a
+    joblib worker stops the whole pool, killing the jobs beside it mid-run); the sweep then
+    ends with this one line."""
+
+    def __init__(self, line: str) -> None:
+        super().__init__(line)
+        self.line = line
+
+
+def _refused(line: str) -> BaseException:
     """The exit of a job its command refused: the job folder goes too when it holds only what
-    Hydra wrote for the job (:func:`mddpg.job_folder.discard_refused_job`)."""
+    Hydra wrote for the job (:func:`mddpg.job_folder.discard_refused_job`). In a sweep, a
+    :class:`JobRefused` naming the job instead of an exit."""
     from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
 
     from mddpg.job_folder import discard_refused_job
 
-    if HydraConfig.initialized():
-        discard_refused_job(HydraConfig.get().runtime.output_dir)
+    if not HydraConfig.initialized():
+        return SystemExit(f"error: {line}")
+    hydra = HydraConfig.get()
+    discard_refused_job(hydra.runtime.output_dir)
+    if hydra.mode == RunMode.MULTIRUN:
+        return JobRefused(
+            f"job {hydra.job.num} of the sweep ({hydra.runtime.output_dir}): {line}; the "
+            "sweep's other jobs ran to their end"
+        )
     return SystemExit(f"error: {line}")
 
 
@@ -484,6 +504,8 @@ def hydra_app(
                 return hydra_main()
             except ConfigError as exc:
                 raise SystemExit(f"error: {exc}") from None
+            except JobRefused as exc:  # a sweep's job, after the sweep's other jobs ended
+                raise SystemExit(f"error: {exc.line}") from None
             except (HydraException, OmegaConfBaseException, yaml.YAMLError) as exc:
                 raise SystemExit(f"error: {format_hydra_error(exc, schema)}") from None
             except ValueError as exc:

@@ -128,3 +128,33 @@ def test_a_sweep_into_a_run_or_of_resumes_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"resume: found a,b with -m; allowed: resume "
                        "without -m, one run at a time"):  # fmt: skip
         check_not_resumed(["resume=a,b"])
+
+
+def test_a_job_refused_at_run_time_lets_the_sweeps_other_jobs_finish(tmp_path: Path) -> None:
+    """A combination the up-front check does not try (it tries each value with the first of
+    the other sweeps: b=1.5 with residual, multiplicative with b=0.2) is refused in its job.
+    Before, its SystemExit in a joblib worker stopped the pool and killed the job running
+    beside it mid-run; now the job fails, the other three run to their end, and the sweep ends
+    with one error naming the job."""
+    sweep = tmp_path / "sweep"
+    result = mddpg_train(
+        [
+            "controller.b=0.2,1.5",
+            "controller.mode=residual,multiplicative",
+            "train.episodes=2",
+            "train.progress=false",
+            "train.tensorboard=false",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        tmp_path,
+    )
+    assert result.returncode == 1
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: job 3 of the sweep ({sweep / '3'}): ") and last.endswith(
+        "the sweep's other jobs ran to their end"
+    ), result.stderr[-3000:]
+    assert "controller.b=1.5 controller.mode=multiplicative: b: found the number 1.5" in last
+    assert "Traceback" not in result.stderr
+    for job in ("0", "1", "2"):
+        assert (sweep / job / "eval_summary.csv").is_file(), job
+    assert not (sweep / "3" / "metrics.csv").exists()
