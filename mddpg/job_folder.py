@@ -108,11 +108,10 @@ def note_job_folder(folder: str | Path, subdir: str, log: str | Path | None = No
         _job = replace(_job, subdir=subdir)
         return
     made: list[Path] = []
-    if folder in _missing:
-        p = folder
-        while p in _missing:
-            made.append(p)
-            p = p.parent
+    p = folder
+    while p in _missing:  # the job's folder, then the parents made with it
+        made.append(p)
+        p = p.parent
     _missing.clear()
     files: Snapshot = {}
     if not made and subdir != ".hydra" and folder.is_dir():  # a resumed run (small)
@@ -162,30 +161,36 @@ def _remove_saved(job: _Job) -> None:
             break  # not empty: an existing run's own .hydra/
 
 
-def _discard(job: _Job) -> bool:
+def _discard_made(job: _Job) -> bool:
+    """A folder the job made: all of it, with the parents made with it, if it is Hydra's only."""
+    if not _made_folder_is_hydras_only(job):
+        return False
+    _remove_saved(job)
+    if job.log is not None:
+        job.log.unlink(missing_ok=True)
+    (job.folder / LOCK_FILE).unlink(missing_ok=True)  # (held by this process still)
+    for folder in job.made:
+        try:
+            folder.rmdir()
+        except OSError:
+            break  # not empty: something else is there now
+    return True
+
+
+def _discard_resume_subdir(job: _Job) -> bool:
+    """An existing run's folder: the job's own ``.hydra/resume_<time>/``, if it holds Hydra's
+    files only and no file of the run changed since the job was recorded."""
     saved = job.folder / job.subdir
-    if job.made:
-        if not _made_folder_is_hydras_only(job):
-            return False
-        _remove_saved(job)
-        if job.log is not None:
-            job.log.unlink(missing_ok=True)
-        (job.folder / LOCK_FILE).unlink(missing_ok=True)  # (held by this process still)
-        for folder in job.made:
-            try:
-                folder.rmdir()
-            except OSError:
-                break  # not empty: something else is there now
-        return True
     if job.subdir == ".hydra" or not saved.is_dir() or not _holds_only(saved, set(HYDRA_FILES)):
         return False  # an existing folder's own .hydra/ (Hydra wrote over it): left as it is
-    now = _snapshot(job.folder)
     skip = {os.path.join(job.subdir, name) for name in HYDRA_FILES} | {LOCK_FILE}
     if job.log is not None:  # (Hydra's handler may append to the run's own log)
         skip.add(os.path.relpath(job.log, job.folder))
-    if {k: v for k, v in now.items() if k not in skip} != {
-        k: v for k, v in job.files.items() if k not in skip
-    }:
+
+    def kept(files: Snapshot) -> Snapshot:
+        return {k: v for k, v in files.items() if k not in skip}
+
+    if kept(_snapshot(job.folder)) != kept(job.files):
         return False  # the run changed (or grew) since: the record of what changed it stays
     _remove_saved(job)
     return True
@@ -201,6 +206,8 @@ def discard_refused_job(output_dir: str | Path | None = None) -> bool:
     if job is None or (output_dir is not None and _absolute(output_dir) != job.folder):
         return False  # no record, or another job's (this one's folder was never recorded)
     try:
-        return job.folder.is_dir() and _discard(job)
+        if not job.folder.is_dir():
+            return False
+        return _discard_made(job) if job.made else _discard_resume_subdir(job)
     except OSError:  # a file that went away meanwhile, one that cannot be read, ...
         return False
