@@ -9,4 +9,4 @@ hydra:
     chdir: false
   output_subdir: ${mddpg_output_subdir:null,${hydra.runtime.output_dir},${hydra.mode}}  # not a run's folder
   run:
-    dir: outputs/plot_curves/${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: ${mddpg_new_dir:outputs/plot_curves/${now:%Y-%m-%d_%H-%M-%S-%f}}

@@ -100,14 +100,11 @@ def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
 
     out = Path(HydraConfig.get().runtime.output_dir)
-    try:
-        c = validate(PlotCurvesAppSchema, to_plain(cfg), app_source("plot_curves"))
-        given = [c.runs] if isinstance(c.runs, str) else list(c.runs or [])
-        runs = find_runs([Path(p) for p in given], source=app_source("plot_curves", ("runs",)))
-        metrics = {run: load_metrics(run / "metrics.csv") for run in runs}
-        check_pool(c.pool, runs, app_source("plot_curves", ("pool",)))
-    except ConfigError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    c = validate(PlotCurvesAppSchema, to_plain(cfg), app_source("plot_curves"))
+    given = [c.runs] if isinstance(c.runs, str) else list(c.runs or [])
+    runs = find_runs([Path(p) for p in given], source=app_source("plot_curves", ("runs",)))
+    metrics = {run: load_metrics(run / "metrics.csv") for run in runs}
+    check_pool(c.pool, runs, app_source("plot_curves", ("pool",)))
     groups, overrides = group_runs(metrics, c.pool)
     window = c.window
     if c.each:

@@ -140,26 +140,23 @@ def main(cfg: DictConfig) -> None:
     from mddpg.runs.evaluation import run_test_episode, zero_policy
 
     out_dir = Path(HydraConfig.get().runtime.output_dir)
-    try:
-        c = validate(PlotEpisodeAppSchema, to_plain(cfg), app_source("plot_episode"))
-        if c.run:
-            given = command_overrides()
-            own = _run_task(Path(c.run)) if any(override_key(o) == "task" for o in given) else None
-            refuse_run_overrides(given, c.run, app_source("plot_episode"), own)
-            env, policies, label, _ = _run_policies(Path(c.run))
-        else:
-            task = load_task(c.task, source=group_source("task"))
-            env = make_env(task=task, controller=c.controller)
-            name = "p_controller" if c.controller else "zero increments"
-            policies = {name: (env, zero_policy)}
-            label = f"{task.name}, controller={c.controller}"
-        getattr(env, "unwrapped", env).task.check_pose(c.pose, app_source("plot_episode"))
-        traces = {
-            name: run_test_episode(e, pol, c.seed, c.start, c.pose)
-            for name, (e, pol) in policies.items()
-        }
-    except ConfigError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    c = validate(PlotEpisodeAppSchema, to_plain(cfg), app_source("plot_episode"))
+    if c.run:
+        given = command_overrides()
+        own = _run_task(Path(c.run)) if any(override_key(o) == "task" for o in given) else None
+        refuse_run_overrides(given, c.run, app_source("plot_episode"), own)
+        env, policies, label, _ = _run_policies(Path(c.run))
+    else:
+        task = load_task(c.task, source=group_source("task"))
+        env = make_env(task=task, controller=c.controller)
+        name = "p_controller" if c.controller else "zero increments"
+        policies = {name: (env, zero_policy)}
+        label = f"{task.name}, controller={c.controller}"
+    getattr(env, "unwrapped", env).task.check_pose(c.pose, app_source("plot_episode"))
+    traces = {
+        name: run_test_episode(e, pol, c.seed, c.start, c.pose)
+        for name, (e, pol) in policies.items()
+    }
     task = getattr(env, "unwrapped", env).task
     seed_text = f"seed={c.seed}" if c.pose is None else "given pose"
     if c.run:

@@ -125,12 +125,9 @@ def main(cfg: DictConfig) -> None:
     """Hydra entry point of ``mddpg-plot-rules``."""
     from hydra.core.hydra_config import HydraConfig
 
-    try:
-        c = validate(PlotRulesAppSchema, to_plain(cfg), app_source("plot_rules"))
-        system = load_rule_system(c.rules, name=group_source("rules"))
-        check_plot_options(system, c.plot, app_source("plot_rules", ("plot",)))
-    except ConfigError as exc:
-        raise SystemExit(f"error: {exc}") from None
+    c = validate(PlotRulesAppSchema, to_plain(cfg), app_source("plot_rules"))
+    system = load_rule_system(c.rules, name=group_source("rules"))
+    check_plot_options(system, c.plot, app_source("plot_rules", ("plot",)))
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     written = plot_rule_system(
         system,

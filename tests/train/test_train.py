@@ -860,8 +860,8 @@ def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte
     tmp_path: Path,
 ) -> None:
     """Hydra makes the job's folder, log and .hydra/ before the command's checks: a refused
-    ``mddpg-train`` (default folder or hydra.run.dir), ``mddpg-eval`` or ``mddpg-report``
-    leaves none of them; a refused ``resume=`` leaves the run as it was (no .hydra/resume_*)."""
+    ``mddpg-train`` (default folder or hydra.run.dir), ``mddpg-eval``, ``mddpg-report`` or a
+    plot command leaves none of them; a refused ``resume=`` leaves the run as it was (no .hydra/resume_*)."""
     for args in (["+unknown=x"], ["controller.b=1.5"], ["agent.batch_size=0"]):
         result = run_cli([*args, *TINY], tmp_path)
         assert result.returncode == 1 and result.stderr.startswith("error: "), result.stderr
@@ -878,12 +878,17 @@ def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte
         ([f"resume={run}", "train.episodes=6", "agent.batch_size=0"], "mddpg.train"),
         ([f"run={run}", "episodes=0"], "mddpg.evaluate"),
         ([f"runs=[{run}]", f"out={tmp_path / 'report'}", "last_n=0"], "mddpg.report.app"),
+        ([f"runs=[{run}]", "window=0"], "mddpg.analysis.plot_curves"),  # default folders
+        ([f"run={run}", "seed=-1"], "mddpg.analysis.plot_episode"),
+        (["plot.dpi=0"], "mddpg.analysis.plot_rules"),
     ]
     for args, module in commands:
         result = run_cli(args, tmp_path, module)
         assert result.returncode == 1 and result.stderr.startswith("error: "), result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert files() == kept
     assert not (run / "eval").exists() and not (tmp_path / "report").exists()
+    assert not (tmp_path / "outputs").exists()  # the plot commands' default folders
 
 
 def test_an_eval_key_given_to_mddpg_eval_names_its_own_key(tmp_path: Path) -> None:
