@@ -27,6 +27,8 @@ robot:
     step_limit: {x: 1.5, y: 1.5, z: 1.5, rx: 0.2, ry: 0.2, rz: 0.5}    # mm, deg per step; at
                              # least the controller's step_limit (paper_robot: 1.5 mm, 0.2 deg)
     workspace: {x: 3.0, y: 3.0, z_below: 45.0, z_above: 5.0, rx: 2.0, ry: 2.0, rz: 3.0}
+    workspace_tolerance: [0.03, 0.01]  # mm, deg: a reading this far past a face (the robot's
+                             # execution error after a motion cut to the face) is inside
     stiffness: {x: 50.0, y: 50.0, z: 30.0, rx: 20.0, ry: 20.0, rz: 20.0}  # N/mm, Nm/deg: the
                              # first estimate (the mount of dual_peg_robot); it adapts upwards
     predict_margin: 1.0      # refuse a move predicted beyond margin x limit

@@ -40,6 +40,7 @@ class RobotSafetySchema(Schema):
     adapt_min_motion: Num = Field(0.005, gt=0)
     predict_margin: Num = Field(1.0, gt=0, le=1.0)
     retreat: Num = Field(ge=0)
+    workspace_tolerance: tuple[Num, Num] = (0.03, 0.01)
 
 
 class RobotSchema(LinkConfig):

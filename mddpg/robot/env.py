@@ -25,7 +25,10 @@ episode's seed, until max |F| reaches ``force_range[0]`` (kept when max |F| <= f
 and max |M| is below the limit, else HOME and search again, ``start.max_tries`` rounds). With
 ``start="robustness"`` the paper's perturbation follows (``start.robustness``: 1.0 deg about
 base Z, 0.1 mm along Y, in moves within the per-step limit), then the pegs are lifted by search
-steps until the contact is back in ``force_range``.
+steps until the contact is back in ``force_range``; every reading on that way passes
+:meth:`SafetyLayer.check` (:class:`StartRejected`: STOP, retreat, search again). Each reset
+first checks that the robot's per-MOVE limits (its handshake) admit the safety layer's step
+limit.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ from mddpg.robot.link import RobotLink, State
 from mddpg.robot.safety import SafetyLayer
 from mddpg.schema import ConfigError
 
-__all__ = ["ROBOT_REASONS", "RobotEnv", "SearchFailed"]
+__all__ = ["ROBOT_REASONS", "RobotEnv", "SearchFailed", "StartRejected"]
 
 log = logging.getLogger("mddpg.robot.env")
 
@@ -57,6 +60,16 @@ ROBOT_REASONS = ("predicted_force", "predicted_moment", "workspace", "sensor_fau
 
 class SearchFailed(RuntimeError):
     """The search phase found no start within its rounds (the robot is left at HOME)."""
+
+
+class StartRejected(RuntimeError):
+    """A reading on the way to an episode's start broke a safety limit (``reason``, as
+    :meth:`SafetyLayer.check` names it): the robot is stopped and pulled back, and the reset
+    searches again."""
+
+    def __init__(self, reason: str, state: State) -> None:
+        self.reason, self.state = reason, state
+        super().__init__(f"{reason} at pose {[round(float(v), 4) for v in state.pose]}")
 
 
 class RobotEnv(gym.Env):
@@ -140,42 +153,82 @@ class RobotEnv(gym.Env):
             f"{s.max_steps} steps of {s.step:g} mm, {t.start_max_tries} rounds"
         )
 
+    def _checked_move(self, motion: np.ndarray) -> State:
+        """A motion of the way to a start: its reading must pass the safety layer (limits,
+        sensor, the workspace around the search's start), else :class:`StartRejected`."""
+        state = self._move(motion)
+        reason = self.safety.check(state.pose, state.fm)
+        if reason:
+            raise StartRejected(reason, state)
+        return state
+
     def _perturb(self) -> State:
         """The robustness start after the search: shift and rotate within the step limit, then
-        lift by search steps until max |F| is back in force_range."""
+        lift by search steps until max |F| is back in force_range. Every reading is checked
+        (:meth:`_checked_move`), the workspace centred on the search's start."""
         t, s = self.task, self.task.start_search
         state = self.state
         assert state is not None
+        reason = self.safety.start(state.pose, state.fm)
+        if reason:
+            raise StartRejected(reason, state)
         total = perturbed_start(t, state.pose[None])[0] - state.pose  # about start.robustness.pivot
         limit = self.safety.cfg.step_limit.array()
         n = int(math.ceil(float(np.max(np.abs(total) / limit))))
         for _ in range(max(n, 1)):
-            state = self._move(total / max(n, 1))
+            state = self._checked_move(total / max(n, 1))
         for _ in range(s.max_steps):
             f, _m = self._peaks(state.fm)
             if f <= s.force_range[1]:
                 break
-            state = self._move(np.array([0.0, 0.0, s.step, 0.0, 0.0, 0.0]))
+            state = self._checked_move(np.array([0.0, 0.0, s.step, 0.0, 0.0, 0.0]))
         return state
+
+    def _check_robot_limits(self) -> None:
+        """The robot's per-MOVE limits (its handshake) must admit the safety layer's step
+        limit: else every full step, and the retreat, would be refused (``ERR LIMIT``)."""
+        server = self.link.connect()
+        ours = self.safety.cfg.step_limit.array()
+        theirs = [server.max_translation] * 3 + [server.max_rotation] * 3
+        for axis, a, b in zip(("x", "y", "z", "rx", "ry", "rz"), ours, theirs, strict=True):
+            if a > b + 1e-9:
+                unit = "mm" if axis in ("x", "y", "z") else "deg"
+                limit = "max_translation" if unit == "mm" else "max_rotation"
+                raise ConfigError(
+                    "robot",
+                    f"robot.safety.step_limit.{axis}",
+                    f"found {a:g} {unit}, more than the robot's per-MOVE limit of {b:g} {unit} "
+                    f"({limit} in its handshake, {server.kind} at {self.link.address[0]}:"
+                    f"{self.link.address[1]}): full steps and the retreat would be refused; "
+                    f"allowed: a number <= {b:g}, or a robot whose limit covers it (MAX_MM, "
+                    "MAX_DEG in MddpgServer.mod; limits of mddpg-virtual-robot)",
+                )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         start = (options or {}).get("start", self.start)
         self.search_steps = 0
         self.latencies = []
+        self._check_robot_limits()
         tries = self.task.start_max_tries
         for _ in range(tries):
             state = self._search(self.np_random)
-            if start != "robustness":
-                break
             try:
-                state = self._perturb()
+                if start == "robustness":
+                    state = self._perturb()
+                reason = self.safety.start(state.pose, state.fm)
+                if reason:  # (a safety limit below the search's force_range)
+                    raise StartRejected(reason, state)
                 break
             except SensorFault as exc:
-                log.warning("robustness start: %s; searching again", exc)
+                log.warning("%s start: %s; searching again", start, exc)
+            except StartRejected as exc:
+                log.warning("%s start: %s; stopped, pulled back, searching again", start, exc)
+                self._retreat()
         else:
-            raise SearchFailed(f"no robustness start in {tries} searches (sensor faults)")
-        self.safety.start(state.pose, state.fm)
+            raise SearchFailed(
+                f"no {start} start in {tries} searches (sensor faults or safety stops)"
+            )
         self.steps = 0
         self.f_max, self.m_max = self._peaks(state.fm)
         depth, _ = self.depth(state.pose)
@@ -215,7 +268,9 @@ class RobotEnv(gym.Env):
         fm = state.fm
         self.f_max, self.m_max = self._peaks(fm) if np.isfinite(fm).all() else (prev_f, prev_m)
         depth, depths = self.depth(state.pose)
-        over_f, over_m = self.f_max > t.max_force, self.m_max > t.max_moment
+        # a force or moment stop of the safety layer (its limits may be below the task's)
+        over_f = self.f_max > t.max_force or reason == "force_limit"
+        over_m = self.m_max > t.max_moment or reason == "moment_limit"
         stopped = bool(reason) and not discard
         failed = over_f or over_m or stopped
         success = depth >= t.goal_depth and not failed and not discard

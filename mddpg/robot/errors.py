@@ -62,6 +62,7 @@ class FrameError(ProtocolError):
 
     def __init__(self, message: str, seq: int | None = None) -> None:
         self.seq = seq
+        self.unread = False  # the frame that revealed the damage is still to be read
         super().__init__(message)
 
 

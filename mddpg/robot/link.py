@@ -18,9 +18,13 @@ receive, send and connect has a timeout; every failure is a typed
   thread sends PING, so the robot's watchdog stays quiet between episodes;
 * each request's round trip is measured (``State.latency``, ``stats.latency``).
 
-Worst case of one call: ``(retries + 1) * (connect_timeout + timeout)`` plus
-``retries * retry_delay`` (``move_timeout`` for MOVE, HOME, RESET; a MOVE whose reply is lost
-adds one GET with its retries).
+Worst case of one call: each of its ``retries + 1`` tries may reconnect first (up to
+``connect_timeout`` for the TCP connect and ``timeout`` for the handshake's reply) and then
+waits up to ``timeout`` for the reply (``move_timeout`` for MOVE, HOME, RESET), so at most
+``(retries + 1) * (connect_timeout + 2 * timeout)``, plus the pauses before the tries that
+follow a closed connection, ``retry_delay * k`` before the k-th retry (at most ``retry_delay *
+retries * (retries + 1) / 2``). A MOVE whose reply is lost adds one GET with its retries
+(:func:`worst_case_seconds`).
 """
 
 from __future__ import annotations
@@ -53,7 +57,7 @@ from mddpg.robot.errors import (
 )
 from mddpg.schema import Bool, Int, Num, Schema, validate
 
-__all__ = ["LatencyStats", "LinkConfig", "LinkStats", "RobotLink", "State"]
+__all__ = ["LatencyStats", "LinkConfig", "LinkStats", "RobotLink", "State", "worst_case_seconds"]
 
 log = logging.getLogger("mddpg.robot.link")
 
@@ -150,6 +154,16 @@ class LinkStats:
             out[f"latency_{verb.lower()}_mean"] = lat.mean
             out[f"latency_{verb.lower()}_max"] = lat.max
         return out
+
+
+def worst_case_seconds(cfg: LinkConfig, verb: str = "GET") -> float:
+    """The longest one call of an idempotent ``verb`` (PING, GET, STOP, HOME, RESET) can take
+    before it returns or raises (s; see the module docstring): every try reconnecting, every
+    reply waited for to its timeout, every pause taken."""
+    reply = cfg.move_timeout if verb in P.MOTION_VERBS else cfg.timeout
+    tries = cfg.retries + 1
+    pauses = cfg.retry_delay * cfg.retries * (cfg.retries + 1) / 2
+    return tries * (cfg.connect_timeout + cfg.timeout + reply) + pauses
 
 
 def _tolerance(tol: Sequence[float]) -> np.ndarray:
@@ -327,11 +341,19 @@ class RobotLink:
         if self._sock is None:  # (rare: a GET just succeeded) nothing is sent yet
             self._retrying("HELLO", lambda: None)
         t0 = time.monotonic()
+        self.last_state = None  # until this MOVE's state is known (never a stale "before")
         try:
             reply, latency = self._exchange("MOVE", q)
-        except (LinkTimeout, LinkClosed, FrameError) as exc:
+            if not isinstance(reply, (P.StateReply, P.ErrorReply)):
+                raise ProtocolError(
+                    f"MOVE {reply.seq}: the robot answered {type(reply).__name__}; allowed: "
+                    "StateReply"
+                )
+        except (LinkTimeout, LinkClosed, ProtocolError) as exc:
+            # the reply is lost, damaged or of the wrong kind: whether the robot moved is
+            # decided by the state it reports (never by resending blindly)
             self.stats.moves_lost += 1
-            if not isinstance(exc, FrameError):
+            if isinstance(exc, (LinkTimeout, LinkClosed)):
                 self._drop()  # the robot may still be moving: a new connection waits for it
             log.warning("MOVE: %s; reading the state to decide", exc)
             return self._recover_move(q, before, t0, exc, resends)
@@ -454,11 +476,14 @@ class RobotLink:
             item = self._next_item(deadline, verb, seq, timeout)
             if isinstance(item, P.BadFrame):
                 self.stats.bad_frames += 1
+                self._assembler.reset()  # a POSE waiting for this line is broken too
                 raise FrameError(f"{verb} {seq}: damaged reply: {item.reason}: {item.data!r}")
             try:
                 reply = self._assembler.feed(item)
             except FrameError as exc:
                 self.stats.bad_frames += 1
+                if exc.unread:  # a POSE left without its FORCE: this line is read next
+                    self._items.appendleft(item)
                 if exc.seq is not None and exc.seq != seq:
                     self.stats.stale_replies += 1
                     continue

@@ -480,8 +480,10 @@ class ReplyAssembler:
     """Frames in, replies out: joins ``POSE`` + ``FORCE`` of one seq into a
     :class:`StateReply`. :meth:`feed` returns a reply, or ``None`` while a ``POSE`` waits for
     its ``FORCE``; a damaged sequence (a ``FORCE`` without its ``POSE``, fields that do not
-    parse) raises :class:`FrameError` with ``seq`` set when known; an unknown verb raises
-    :class:`ProtocolError`."""
+    parse, an unknown verb) raises :class:`FrameError` with ``seq`` set when known (so a line
+    of another request is discarded as stale like any other). A ``POSE`` left without its
+    ``FORCE`` raises with ``unread`` set on the error: the frame just fed was not consumed (feed
+    it again: it may start the reply that is waited for)."""
 
     def __init__(self) -> None:
         self._pose: tuple[int, tuple[float, ...]] | None = None
@@ -497,7 +499,9 @@ class ReplyAssembler:
                 raise _frame_error(f"FORCE {s} without its POSE", s)
             return StateReply(s, pending[1], _numbers(frame, FM_FORMATS))
         if pending is not None:
-            raise _frame_error(f"POSE {pending[0]} not followed by its FORCE", pending[0])
+            err = _frame_error(f"POSE {pending[0]} not followed by its FORCE", pending[0])
+            err.unread = True
+            raise err
         if v == "POSE":
             self._pose = (s, _numbers(frame, POSE_FORMATS))
             return None
@@ -522,7 +526,7 @@ class ReplyAssembler:
                 raise _frame_error(f"HELLO {s}: {exc}", s) from None
         if v in ("PONG", "STOPPED", "ERR", "HELLO"):
             raise _frame_error(f"{v} {s} with fields {' '.join(f)!r}", s)
-        raise ProtocolError(f"unknown reply verb '{v}' (seq {s})")
+        raise _frame_error(f"unknown reply verb '{v}' (seq {s})", s)
 
 
 def _frame_error(message: str, seq: int | None) -> FrameError:

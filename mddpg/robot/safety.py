@@ -6,7 +6,9 @@ every state the link returns passes :meth:`SafetyLayer.check`:
 1. **clamp**: each component of the motion to ``step_limit`` ``[mm, deg]`` (per step);
 2. **workspace**: the pose after the motion must stay in a box around the episode's start
    pose (``workspace``: ``x, y`` and ``rx, ry, rz`` symmetric, ``z`` from ``z_below`` under the
-   start to ``z_above`` over it); a motion that would leave it is cut to the box's face;
+   start to ``z_above`` over it); a motion that would leave it is cut to the box's face (a
+   reading past the face by less than ``workspace_tolerance``, the robot's execution error,
+   is still inside);
 3. **prediction**: the contact force after the motion is predicted from the reading and a
    stiffness estimate, ``F' = F - K dX`` per axis (a motion into the contact raises the
    reaction against it; ``K`` in N/mm and Nm/deg): where ``|F'|`` would exceed
@@ -76,6 +78,16 @@ class SafetyConfig(Schema):
     adapt_min_motion: Num = Field(0.005, gt=0)
     predict_margin: Num = Field(1.0, gt=0, le=1.0)
     retreat: Num = Field(ge=0)
+    workspace_tolerance: tuple[Num, Num] = (0.03, 0.01)  # mm, deg past a face: still inside
+
+    @model_validator(mode="after")
+    def _tolerance_not_negative(self) -> SafetyConfig:
+        if min(self.workspace_tolerance) < 0:
+            raise Invalid(
+                "workspace_tolerance",
+                f"found {list(self.workspace_tolerance)}; allowed: two numbers >= 0 (mm, deg)",
+            )
+        return self
 
     @model_validator(mode="after")
     def _depth_reachable(self) -> SafetyConfig:
@@ -108,6 +120,8 @@ class SafetyLayer:
         self._limit = np.array([cfg.max_force] * 3 + [cfg.max_moment] * 3)
         w = cfg.workspace
         self._half = np.array([w.x, w.y, math.inf, w.rx, w.ry, w.rz])
+        tol = cfg.workspace_tolerance
+        self._tol = np.array([tol[0]] * 3 + [tol[1]] * 3, dtype=float)
         self.k = self._k0.copy()
         self.origin = np.zeros(6)
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # (pose, force) of the last reading
@@ -139,7 +153,7 @@ class SafetyLayer:
             return "force_limit"
         if over[3:].any():
             return "moment_limit"
-        if not self._inside(pose, tol=1e-6):
+        if not self._inside(pose, tol=self._tol):
             return "workspace"
         return ""
 
@@ -182,6 +196,6 @@ class SafetyLayer:
         lo[2], hi[2] = self.origin[2] - w.z_below, self.origin[2] + w.z_above
         return lo, hi
 
-    def _inside(self, pose: np.ndarray, tol: float = 0.0) -> bool:
+    def _inside(self, pose: np.ndarray, tol: float | np.ndarray = 0.0) -> bool:
         lo, hi = self._box()
         return bool(np.all(pose >= lo - tol) and np.all(pose <= hi + tol))

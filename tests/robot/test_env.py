@@ -13,6 +13,7 @@ from mddpg.envs import load_task
 from mddpg.envs.gym_env import PegInHoleEnv
 from mddpg.robot.config import env_factory
 from mddpg.runs.compose import build, make_action_map
+from mddpg.schema import ConfigError
 
 from .conftest import FAST
 
@@ -81,6 +82,54 @@ def test_a_force_spike_stops_retreats_and_keeps_the_episode(make_robot):
     assert robot.stats.requests["STOP"] >= 1
     lifted = robot.sim.pose[0][2] - env.stop_pose[2]
     assert lifted == pytest.approx(retreat, abs=0.05)  # the task's action noise
+    env.close()
+
+
+def test_a_safety_force_stop_below_the_tasks_limit_keeps_its_reason(make_robot):
+    """robot.safety.max_force (50 N) below the task's (80 N): the stop is a force_limit with
+    its code (before: reason '' and code 0, "still running")."""
+    robot = make_robot(TASK, faults={"spike_force": {"at": [30], "verbs": ["MOVE"],
+                                                     "newtons": 60.0}})  # fmt: skip
+    env, _ = make_env(robot.port, "robot.safety.max_force=50")
+    last = run_p_controller(env, seed=1)[-1]
+    assert last["failed"] and (last["reason"], last["reason_code"]) == ("force_limit", 2)
+    env.close()
+
+
+def test_the_robustness_start_checks_every_reading(make_robot):
+    """A reading over the limit while the start is perturbed: STOP, pull back, search again
+    (before: 200 moves at 100 N went unchecked and the episode started at 100 N)."""
+    dry = make_robot(TASK)
+    env, _ = make_env(dry.port, "robot.start=robustness")
+    _, info = env.reset(seed=0)
+    first_search = info["search_steps"]  # the same draws on a fresh robot
+    env.close()
+    spike = {"at": [first_search + 1], "verbs": ["MOVE"], "newtons": 100.0}
+    robot = make_robot(TASK, faults={"spike_force": spike})  # the perturbation's first move
+    env, _ = make_env(robot.port, "robot.start=robustness")
+    obs, info = env.reset(seed=0)
+    assert robot.stats.faults["spike_force"] == 1
+    assert robot.stats.requests["STOP"] == 1
+    assert info["search_steps"] > first_search  # a second search
+    lo, hi = env.task.start_search.force_range
+    assert info["f_max"] <= hi and np.abs(obs[6:9]).max() <= hi
+    env.close()
+
+
+def test_a_robot_whose_move_limit_is_below_the_step_limit_is_refused(make_robot):
+    """The shipped RAPID module once refused 1.5 mm (MAX_MM 1): the handshake's limits are
+    checked against robot.safety.step_limit before the first motion."""
+    robot = make_robot(TASK, limits={"translation": 1.0, "rotation": 0.5})
+    env, _ = make_env(robot.port)
+    with pytest.raises(ConfigError) as exc:
+        env.reset(seed=0)
+    assert str(exc.value) == (
+        "robot: robot.safety.step_limit.x: found 1.5 mm, more than the robot's per-MOVE limit "
+        f"of 1 mm (max_translation in its handshake, virtual at 127.0.0.1:{robot.port}): full "
+        "steps and the retreat would be refused; allowed: a number <= 1, or a robot whose "
+        "limit covers it (MAX_MM, MAX_DEG in MddpgServer.mod; limits of mddpg-virtual-robot)"
+    )
+    assert robot.stats.requests["MOVE"] == 0 and robot.stats.requests["HOME"] == 0
     env.close()
 
 

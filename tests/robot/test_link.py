@@ -22,6 +22,7 @@ from mddpg.robot import (
     VersionMismatch,
 )
 from mddpg.robot import protocol as P
+from mddpg.robot.link import worst_case_seconds
 from mddpg.schema import ConfigError
 
 from .conftest import FAST, CloseAfter, state_bytes
@@ -128,6 +129,130 @@ def test_an_unexpected_reply_kind_is_a_protocol_error(fake_robot, make_link) -> 
     link = make_link(fake_robot(lambda f, s: P.encode_reply(P.Pong(f.seq))).port)
     with pytest.raises(ProtocolError, match="GET 2: the robot answered Pong; allowed: StateReply"):
         link.get()
+
+
+def _damaged_force(data: bytes) -> bytes:
+    """A POSE + FORCE reply whose FORCE line is cut short (its checksum is lost)."""
+    pose, force, _ = data.split(b"\n")
+    return pose + b"\n" + force[:20] + b"\n"
+
+
+def test_a_damaged_force_line_costs_one_try_not_the_next_reply(fake_robot, make_link) -> None:
+    """The POSE waiting for the damaged FORCE is dropped with it: the resend's good reply is
+    taken (before: the stale POSE swallowed it and the GET failed after its one retry)."""
+
+    def respond(frame: P.Frame, session: dict) -> bytes:
+        session["n"] = session.get("n", 0) + 1
+        data = state_bytes(frame.seq, z=4.0)
+        return _damaged_force(data) if session["n"] == 1 else data
+
+    link = make_link(fake_robot(respond).port, retries=1)
+    assert link.get().pose[2] == 4.0
+    assert link.stats.retries == 1 and link.stats.bad_frames == 1
+
+
+def test_a_pose_without_its_force_does_not_swallow_the_next_reply(fake_robot, make_link) -> None:
+    """An earlier request's POSE whose FORCE never came, then our reply: ours is read."""
+
+    def respond(frame: P.Frame, session: dict) -> bytes:
+        stale = state_bytes(frame.seq - 1, z=1.0).split(b"\n")[0] + b"\n"
+        return stale + state_bytes(frame.seq, z=5.0)
+
+    link = make_link(fake_robot(respond).port, retries=0)
+    assert link.get().pose[2] == 5.0
+    assert link.stats.stale_replies == 1 and link.stats.retries == 0
+
+
+def test_an_unknown_line_of_another_request_is_stale(fake_robot, make_link) -> None:
+    """A line with an unknown verb and another seq (here 0) is discarded like any stale reply;
+    with our seq it is a damaged reply, resent."""
+
+    def respond(frame: P.Frame, session: dict) -> bytes:
+        session["n"] = session.get("n", 0) + 1
+        own = P.encode_line("EVENT", frame.seq, ["x"]) if session["n"] == 2 else b""
+        return P.encode_line("EVENT", 0, ["x"]) + own + state_bytes(frame.seq, z=6.0)
+
+    fake = fake_robot(respond)
+    link = make_link(fake.port, retries=1)
+    assert link.get().pose[2] == 6.0
+    assert link.stats.stale_replies == 1 and link.stats.retries == 0
+    assert link.get().pose[2] == 6.0  # our seq, unknown verb: one resend (its reply: stale)
+    assert link.stats.retries == 1
+    assert fake.verbs() == ["HELLO", "GET", "GET", "GET"]
+
+
+def test_a_move_answered_with_the_wrong_kind_is_decided_by_the_state(
+    fake_robot, make_link
+) -> None:
+    """A MOVE answered with a PONG (it was executed): the link reads the state to decide,
+    and the next MOVE is judged against the pose after it (before: the stale pose before it
+    made a lost reply look unexecuted, and the MOVE was sent twice)."""
+    moves: list[float] = []
+
+    def respond(frame: P.Frame, session: dict) -> bytes | None:
+        z = 160.0 + sum(moves)
+        if frame.verb == "GET":
+            return state_bytes(frame.seq, z=z)
+        if frame.verb == "MOVE":
+            moves.append(float(frame.fields[2]))
+            if len(moves) == 1:
+                return P.encode_reply(P.Pong(frame.seq))  # executed; the wrong reply
+            if len(moves) == 2:
+                return None  # executed; the reply lost
+            return state_bytes(frame.seq, z=160.0 + sum(moves))
+        return None
+
+    fake = fake_robot(respond)
+    link = make_link(fake.port, move_timeout=0.3)
+    assert link.get().pose[2] == 160.0
+    first = link.move([0, 0, -1.0, 0, 0, 0])
+    assert first.recovered and first.pose[2] == 159.0
+    second = link.move([0, 0, 1.0, 0, 0, 0])
+    assert second.recovered and second.pose[2] == 160.0
+    assert moves == [-1.0, 1.0]  # each executed once
+    assert link.stats.moves_lost == 2 and link.stats.moves_resent == 0
+
+
+def test_a_refused_move_is_not_taken_as_the_pose_before_the_next(fake_robot, make_link) -> None:
+    """After any MOVE that did not return its state, the next MOVE reads the pose first."""
+
+    def respond(frame: P.Frame, session: dict) -> bytes | None:
+        if frame.verb == "MOVE":
+            return P.encode_reply(P.ErrorReply(frame.seq, "LIMIT", "too far"))
+        return state_bytes(frame.seq)
+
+    fake = fake_robot(respond)
+    link = make_link(fake.port)
+    link.get()
+    for _ in range(2):
+        with pytest.raises(RobotError, match="LIMIT"):
+            link.move([0, 0, -5.0, 0, 0, 0])
+    assert fake.verbs() == ["HELLO", "GET", "MOVE", "GET", "MOVE"]
+
+
+def test_the_documented_worst_case_bounds_a_call(fake_robot, make_link) -> None:
+    """Every try reconnecting (a slow handshake, then the robot hangs up late): the call ends
+    within :func:`worst_case_seconds`, which counts the handshake's reply and the growing
+    pauses (the bound the docstring gave before was exceeded: 3.3 s against 2.05 s)."""
+
+    def slow_hello(frame: P.Frame) -> bytes:
+        time.sleep(0.25)
+        return P.encode_reply(P.HelloReply(frame.seq, "mddpg", 1, "fake", 10.0, 1.0, 0.5))
+
+    def close_late(frame: P.Frame, session: dict) -> bytes:
+        time.sleep(0.25)
+        return CloseAfter(b"")
+
+    fake = fake_robot(close_late, hello=slow_hello)
+    settings = {"connect_timeout": 0.05, "timeout": 0.3, "retries": 2, "retry_delay": 0.1}
+    link = make_link(fake.port, **settings)
+    t0 = time.monotonic()
+    with pytest.raises(LinkClosed):
+        link.get()
+    elapsed = time.monotonic() - t0
+    bound = worst_case_seconds(LinkConfig(**settings))
+    assert bound == pytest.approx(3 * (0.05 + 0.3 + 0.3) + 0.1 * 3)
+    assert 3 * 0.5 <= elapsed <= bound  # three tries of a 0.25 s handshake and a 0.25 s wait
 
 
 def test_robot_closing_mid_reply_is_reconnected(fake_robot, make_link) -> None:

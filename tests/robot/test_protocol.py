@@ -232,10 +232,11 @@ def test_assembler_reports_damaged_state_replies_with_their_seq() -> None:
     (pong,) = P.FrameReader().feed(P.encode_reply(P.Pong(10)))
     with pytest.raises(FrameError, match="POSE 9 not followed by its FORCE") as exc:
         asm.feed(pong)
-    assert exc.value.seq == 9
+    assert exc.value.seq == 9 and exc.value.unread  # the PONG is still to be read
     assert asm.feed(pong) == P.Pong(10)  # the assembler is clean again
-    with pytest.raises(ProtocolError, match="unknown reply verb 'WHAT'"):
+    with pytest.raises(FrameError, match="unknown reply verb 'WHAT'") as exc:
         asm.feed(P.Frame("WHAT", 11, ()))
+    assert exc.value.seq == 11 and not exc.value.unread  # another request's: stale
     with pytest.raises(FrameError, match="POSE 12 has 5 numbers; allowed: 6"):
         asm.feed(P.Frame("POSE", 12, ("0.000",) * 5))
 

@@ -80,6 +80,23 @@ def test_readings_beyond_limits_or_not_finite_stop():
     assert s.vet(START, FREE, np.array([np.inf, 0, 0, 0, 0, 0])).stop == "invalid_action"
 
 
+def test_a_reading_just_past_a_face_is_the_robots_execution_error():
+    """A motion cut to the face lands past it by the robot's execution error (a few um): not
+    a workspace stop unless beyond ``workspace_tolerance`` (mm, deg; before: 1e-6)."""
+    s = layer()
+    face = START + np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert s.check(face + np.array([0.009, 0, 0, 0, 0, 0]), FREE) == ""
+    assert s.check(face + np.array([0.031, 0, 0, 0, 0, 0]), FREE) == "workspace"
+    turned = START + np.array([0, 0, 0, 0, 0, 2.0])  # rz face, 0.01 deg tolerance
+    assert s.check(turned + np.array([0, 0, 0, 0, 0, 0.009]), FREE) == ""
+    assert s.check(turned + np.array([0, 0, 0, 0, 0, 0.011]), FREE) == "workspace"
+    exact = layer(workspace_tolerance=[0.0, 0.0])
+    assert exact.check(face + np.array([1e-9, 0, 0, 0, 0, 0]), FREE) == "workspace"
+    with pytest.raises(ConfigError, match="workspace_tolerance: found \\[-0.1, 0.01\\]; "
+                       "allowed: two numbers >= 0"):
+        layer(workspace_tolerance=[-0.1, 0.01])
+
+
 def test_retreat_is_split_into_steps_and_stays_in_the_box():
     s = layer()
     deep = START + np.array([0, 0, -10.0, 0, 0, 0])

@@ -24,7 +24,7 @@ MODULE MddpgServer
     CONST string SERVER_IP := "192.168.125.1";
     CONST num SERVER_PORT := 50007;
     CONST num WATCHDOG := 10;                 ! s without a byte from the PC: stop, drop it
-    CONST num MAX_MM := 1;                    ! per MOVE, each axis (mm)
+    CONST num MAX_MM := 2;                    ! per MOVE, each axis (mm): >= the step limits
     CONST num MAX_DEG := 0.5;                 ! per MOVE, each axis (deg)
     CONST num FORCE_SIGN := 1;                ! -1 if the sensor gives the force on the tool
     CONST num MM_DEC := 3;                    ! decimals: mm, N (3); deg, Nm (4)
@@ -37,7 +37,7 @@ MODULE MddpgServer
     PERS wobjdata wHoles := [FALSE,TRUE,"",[[600,0,200],[1,0,0,0]],[[0,0,0],[1,0,0,0]]];
     PERS loaddata lPegs := [1,[0,0,100],[1,0,0,0],0,0,0];
     CONST robtarget pHome := [[0,0,160.5],[1,0,0,0],[0,0,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];
-    VAR speeddata vStep := [5,5,5000,5000];   ! slow: a step is under 1 mm
+    VAR speeddata vStep := [5,5,5000,5000];   ! slow: a step is at most MAX_MM
 
     VAR socketdev server;
     VAR socketdev client;
