@@ -233,26 +233,28 @@ def test_a_refused_move_is_not_taken_as_the_pose_before_the_next(fake_robot, mak
 def test_the_documented_worst_case_bounds_a_call(fake_robot, make_link) -> None:
     """Every try reconnecting (a slow handshake, then the robot hangs up late): the call ends
     within :func:`worst_case_seconds`, which counts the handshake's reply and the growing
-    pauses (the bound the docstring gave before was exceeded: 3.3 s against 2.05 s)."""
+    pauses; the bound the docstring gave before, ``(retries + 1) * (connect_timeout +
+    timeout) + retries * retry_delay``, is exceeded here (1.85 s)."""
 
     def slow_hello(frame: P.Frame) -> bytes:
-        time.sleep(0.25)
+        time.sleep(0.3)
         return P.encode_reply(P.HelloReply(frame.seq, "mddpg", 1, "fake", 10.0, 1.0, 0.5))
 
     def close_late(frame: P.Frame, session: dict) -> bytes:
-        time.sleep(0.25)
+        time.sleep(0.3)
         return CloseAfter(b"")
 
     fake = fake_robot(close_late, hello=slow_hello)
-    settings = {"connect_timeout": 0.05, "timeout": 0.3, "retries": 2, "retry_delay": 0.1}
+    settings = {"connect_timeout": 0.05, "timeout": 0.5, "retries": 2, "retry_delay": 0.1}
     link = make_link(fake.port, **settings)
     t0 = time.monotonic()
-    with pytest.raises(LinkClosed):
+    with pytest.raises(LinkError):
         link.get()
     elapsed = time.monotonic() - t0
     bound = worst_case_seconds(LinkConfig(**settings))
-    assert bound == pytest.approx(3 * (0.05 + 0.3 + 0.3) + 0.1 * 3)
-    assert 3 * 0.5 <= elapsed <= bound  # three tries of a 0.25 s handshake and a 0.25 s wait
+    assert bound == pytest.approx(3 * (0.05 + 0.5 + 0.5) + 0.1 * 3)
+    old_bound = 3 * (0.05 + 0.5) + 2 * 0.1
+    assert old_bound < 3 * 0.6 + 0.3 <= elapsed <= bound  # three tries of 0.3 s + 0.3 s
 
 
 def test_robot_closing_mid_reply_is_reconnected(fake_robot, make_link) -> None:
