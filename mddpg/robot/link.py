@@ -466,6 +466,7 @@ class RobotLink:
             sock.sendall(line)
         except TimeoutError as exc:
             self.stats.timeouts += 1
+            self._drop()  # part of the line may be out: the next one must not follow it
             raise LinkTimeout(f"{verb} {seq}: cannot send within {timeout:g} s", timeout) from exc
         except OSError as exc:
             self._closed()
@@ -546,14 +547,19 @@ class RobotLink:
     def _start_heartbeat(self) -> None:
         if not self.config.heartbeat or self._hb_thread is not None:
             return
-        self._hb_stop.clear()
+        # each thread has its own stop event: one that :meth:`close` stopped but did not see
+        # end (its join timed out) ends anyway, and never runs beside the new one
+        self._hb_stop = threading.Event()
         self._hb_thread = threading.Thread(
-            target=self._heartbeat_loop, name="mddpg-robot-heartbeat", daemon=True
+            target=self._heartbeat_loop,
+            args=(self._hb_stop,),
+            name="mddpg-robot-heartbeat",
+            daemon=True,
         )
         self._hb_thread.start()
 
-    def _heartbeat_loop(self) -> None:
-        while not self._hb_stop.wait(max(0.005, self._heartbeat_period() / 4)):
+    def _heartbeat_loop(self, stop: threading.Event) -> None:
+        while not stop.wait(max(0.005, self._heartbeat_period() / 4)):
             period = self._heartbeat_period()
             if self._sock is None or time.monotonic() - self._last_io < period:
                 continue

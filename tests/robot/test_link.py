@@ -257,6 +257,65 @@ def test_the_documented_worst_case_bounds_a_call(fake_robot, make_link) -> None:
     assert old_bound < 3 * 0.6 + 0.3 <= elapsed <= bound  # three tries of 0.3 s + 0.3 s
 
 
+class _SendTimesOut:
+    """A socket whose next ``sendall`` times out (as with a full send buffer)."""
+
+    def __init__(self, sock: socket.socket) -> None:
+        self._sock = sock
+
+    def sendall(self, data: bytes) -> None:
+        raise TimeoutError
+
+    def __getattr__(self, name: str):
+        return getattr(self._sock, name)
+
+
+def test_a_send_that_times_out_drops_the_connection(make_robot, make_link) -> None:
+    """Part of the line may be out: the resend goes on a new connection, not after it."""
+    robot = make_robot()
+    link = make_link(robot.port)
+    link.get()
+    link._sock = _SendTimesOut(link._sock)
+    state = link.get()
+    assert np.isfinite(state.pose).all()
+    assert link.stats.timeouts == 1 and link.stats.retries == 1 and link.stats.reconnects == 1
+
+
+def _heartbeats() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name == "mddpg-robot-heartbeat"]
+
+
+def test_a_heartbeat_thread_close_did_not_see_end_never_runs_beside_the_next(
+    make_robot, make_link, monkeypatch
+) -> None:
+    """The first heartbeat thread is held (as a descheduled thread) while ``close`` gives up
+    its join and a reconnect starts a second: released, the first ends (before: the second's
+    start cleared the shared stop event and both ran)."""
+    robot = make_robot()
+    link = make_link(robot.port, heartbeat=0.05)
+    link.get()
+    (first,) = _heartbeats()
+    gate, held = threading.Event(), threading.Event()
+    period = link._heartbeat_period
+
+    def held_period() -> float:
+        if threading.current_thread() is first:
+            held.set()
+            gate.wait(timeout=5)
+        return period()
+
+    monkeypatch.setattr(link, "_heartbeat_period", held_period)
+    assert held.wait(timeout=5)
+    with monkeypatch.context() as m:
+        m.setattr(threading.Thread, "join", lambda self, timeout=None: None)
+        link.close()  # its join "times out": the first thread is still running
+    link.get()  # reconnects: a second heartbeat thread
+    gate.set()
+    first.join(timeout=2)
+    assert not first.is_alive()
+    assert len(_heartbeats()) == 1
+
+
 def test_robot_closing_mid_reply_is_reconnected(fake_robot, make_link) -> None:
     def respond(frame: P.Frame, session: dict) -> bytes:
         if fake.connections == 1:
