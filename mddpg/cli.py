@@ -303,7 +303,29 @@ def known_value_error(exc: ValueError) -> str | None:
         )
     if isinstance(exc, UnicodeDecodeError):
         return unreadable_config(exc)
-    return null_group_choice(exc)
+    return list_item_by_name(exc, sys.argv[1:]) or null_group_choice(exc)
+
+
+def list_item_by_name(exc: ValueError, args: list[str]) -> str | None:
+    """One line for an override that names a list's item by a word (``agent.actor_hidden.
+    first=32``: OmegaConf's ``int('first')``); None for other errors."""
+    import re
+
+    found = re.fullmatch(r"invalid literal for int\(\) with base 10: '(.*)'", str(exc))
+    if found is None:
+        return None
+    word = found.group(1)
+    for arg in args:
+        key = arg.partition("=")[0].lstrip("+~")
+        parts = key.split(".")
+        if word in parts[1:]:
+            at = parts.index(word, 1)
+            where = ".".join(parts[:at])
+            return (
+                f"{key}: {where} is a list, whose items are numbered 0, 1, ...; found "
+                f"'{word}'; allowed: {where}.<number>=<value>, or {where}=[...] for all of it"
+            )
+    return None
 
 
 def unreadable_config(exc: BaseException) -> str | None:
@@ -346,6 +368,27 @@ def group_list_choice(args: list[str]) -> str | None:
     return None
 
 
+GUARDED_HYDRA_KEYS = ("hydra.output_subdir",)
+"""Hydra keys the commands set themselves: ``hydra.output_subdir``'s resolver takes the run
+folder's lock and refuses a folder that holds a run, a report or an evaluation
+(:func:`mddpg.config._output_subdir`); overriding it would switch those guards off."""
+
+
+def guarded_override(args: list[str]) -> str | None:
+    """One line for a command-line override of a :data:`GUARDED_HYDRA_KEYS` key (set, added,
+    forced or deleted); None when no argument does that."""
+    for arg in args:
+        key, _, value = arg.partition("=")
+        if key.lstrip("+~") in GUARDED_HYDRA_KEYS:
+            found = f"found {value!r}" if value else "found a deletion"
+            return (
+                f"command line: {key.lstrip('+~')}: {found}; allowed: no {key.lstrip('+~')} "
+                "(mddpg sets it: the run folder's lock, and the checks that keep a run's, a "
+                "report's or an evaluation's files from being written over, are made there)"
+            )
+    return None
+
+
 def null_group_choice(exc: ValueError) -> str | None:
     """One line for a config group set to null on the command line (``task=null``), which
     Hydra refuses with a ValueError that names neither the group nor its options; None for
@@ -383,6 +426,25 @@ def user_path_error(exc: OSError, allowed: str = _PATH_ALLOWED) -> str | None:
     if any(Path(p).resolve().is_relative_to(package) for p in paths):
         return None
     return f"{' -> '.join(paths)}: {exc.strerror or exc}; allowed: {allowed}"
+
+
+MEMORY_KEYS = ("agent.replay_size", "agent.actor_hidden", "agent.critic_hidden",
+               "agent.batch_size", "train.parallel_seeds")  # fmt: skip
+"""What sizes a training run's memory (the replay buffer, the networks, the seeds at once)."""
+
+
+def out_of_memory(exc: BaseException) -> str | None:
+    """One line for an allocation this machine cannot make (numpy's ``MemoryError``, torch's
+    ``can't allocate memory``), naming what sizes it; None for other errors."""
+    text = str(exc)
+    if not (isinstance(exc, MemoryError) or "can't allocate memory" in text):
+        return None
+    first = text.strip().splitlines()[0] if text.strip() else type(exc).__name__
+    first = re.sub(r"^\[enforce fail at [^\]]*\] ", "", first)
+    return (
+        f"not enough memory: {first}; allowed: sizes that fit this machine's memory "
+        f"({', '.join(MEMORY_KEYS)})"
+    )
 
 
 def unknown_env_value(exc: BaseException) -> str | None:
@@ -480,8 +542,8 @@ def hydra_app(
                 raise _refused(str(exc)) from None  # line of its own
             except OmegaConfBaseException as exc:  # resolving the job's config (${oc.env:X})
                 raise _refused(format_hydra_error(exc, schema)) from None
-            except RuntimeError as exc:  # MDDPG_TORCH_KERNELS=foo (no Hydra "Error executing")
-                line = unknown_env_value(exc)
+            except (RuntimeError, MemoryError) as exc:  # MDDPG_TORCH_KERNELS=foo (no Hydra
+                line = unknown_env_value(exc) or out_of_memory(exc)  # "Error executing")
                 if line is None:
                     raise
                 raise _refused(line) from None
@@ -497,7 +559,7 @@ def hydra_app(
             os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # errors reach us, not Hydra's printer
             _app_file.config_name = config_name  # type: ignore[attr-defined]
             try:
-                listed = group_list_choice(sys.argv[1:])
+                listed = group_list_choice(sys.argv[1:]) or guarded_override(sys.argv[1:])
                 if listed is not None:
                     raise SystemExit(f"error: {listed}")
                 note_command_line(sys.argv[1:])  # a new hydra.run.dir goes if refused

@@ -334,6 +334,35 @@ def config_summary(tables: Tables, choices: Mapping[str, str] | None = None) -> 
     )
 
 
+def check_resume(cfg: Mapping[str, Any], out_dir: Path, states: list[dict[str, Any]]) -> None:
+    """The checks of a resumed run that read its files, before anything is printed or written
+    (the summary, ``config_summary.txt``): ``train.episodes`` reaches each seed's checkpoint,
+    and each ``metrics.csv`` can be continued without losing a row or a column
+    (:func:`mddpg.runs.files.check_resumed_metrics`). ``states``: one checkpoint per seed (a
+    parallel run's in seed order), else the run's own."""
+    from mddpg.runs.files import ResumeError, check_resumed_metrics
+    from mddpg.runs.loop import ROBOT_COLUMNS
+    from mddpg.runs.parallel import seed_folder
+
+    robot = (cfg.get("env") or {}).get("kind") == "robot"
+    columns = ROBOT_COLUMNS if robot else METRIC_COLUMNS
+    episodes = int(cfg["train"]["episodes"])
+    parallel = int(cfg["train"].get("parallel_seeds", 1)) > 1
+    for k, state in enumerate(states):
+        start = int(state["episode"])
+        seed = int(cfg["seed"]) + k
+        folder = seed_folder(out_dir, seed) if parallel else out_dir
+        if start > episodes:
+            who = f"seed {seed}" if parallel else "the run"
+            raise ResumeError(
+                "resume",
+                "train.episodes",
+                f"found {episodes}, but {who} already has {start} episodes; allowed: a number "
+                f">= {start}",
+            )
+        check_resumed_metrics(folder / METRICS, columns, start)
+
+
 @hydra_app("train", schema=TrainAppSchema)
 def main(cfg: Any) -> dict[str, Any] | None:
     """Hydra entry point of ``mddpg-train``."""
@@ -380,6 +409,8 @@ def main(cfg: Any) -> dict[str, Any] | None:
     from mddpg.runs.transfer import check_transfer, transfer_note
 
     check_transfer(plain, sources["app"])
+    if resume_state is not None:
+        check_resume(plain, out_dir, resume_states or [resume_state])
     summary = config_summary(tables, hc.runtime.choices)
     if transfer_note(plain):
         summary += "\n" + transfer_note(plain)

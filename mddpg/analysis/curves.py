@@ -41,7 +41,7 @@ def load_metrics(path: Path) -> dict[str, np.ndarray]:
     A last line cut short (a run being written) is left out; a short line before it is not.
     """
     try:
-        with Path(path).open(newline="") as fh:
+        with Path(path).open(newline="", encoding="utf-8-sig") as fh:  # (a spreadsheet's BOM)
             reader = csv.DictReader(fh)
             rows = list(reader)
             columns = list(reader.fieldnames or [])

@@ -192,7 +192,7 @@ def _start_of(file: Path, config: dict[str, Any]) -> str | None:
 def load_evaluation(file: Path, start: str) -> Evaluation | str:
     """An ``eval_*episodes.csv`` as an :class:`Evaluation`, or the reason it cannot be read."""
     try:
-        with file.open(newline="") as fh:
+        with file.open(newline="", encoding="utf-8-sig") as fh:
             reader = csv.DictReader(fh)
             rows = list(reader)
             columns = list(reader.fieldnames or [])

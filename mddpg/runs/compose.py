@@ -77,7 +77,7 @@ class TrainSchema(Schema):
     checkpoint_every: Int = Field(ge=1)
     progress: Bool
     tensorboard: Bool
-    threads: Int = Field(ge=1)
+    threads: Int = Field(ge=1, le=256)  # torch's pool (more crash it: 100000 segfaults)
     parallel_seeds: Int = Field(ge=1, le=256)
     parallel_exact: Bool = True
     async_updates: Bool = False

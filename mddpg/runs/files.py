@@ -148,27 +148,40 @@ class MetricsWriter:
             self.tb.close()
 
 
-def prepare_resumed_metrics(path: Path, columns: Sequence[str], keep_episodes: int) -> None:
-    """Check that ``path`` holds episodes ``0 .. keep_episodes - 1`` once each, in order; move
-    the rows after them to ``metrics_dropped_<time>.csv``; rewrite ``path`` atomically.
-
-    Raises :class:`ResumeError` when rows are missing, repeated or out of order (a file cut
-    short by a crash, or edited): resuming would lose them silently.
-    """
+def check_resumed_metrics(
+    path: Path, columns: Sequence[str], keep_episodes: int
+) -> list[dict[str, str]] | None:
+    """The rows of ``path`` (None: no file, which only a checkpoint at episode 0 allows), after
+    checking, without writing anything, that resuming loses none of them: episodes ``0 ..
+    keep_episodes - 1`` once each and in order, and no column this version does not write
+    (an added or renamed column would be dropped). Else :class:`ResumeError`. A byte-order
+    mark (a file saved by a spreadsheet) is read as none."""
     if not path.is_file():
         if keep_episodes == 0:
-            atomic_write_text(path, _csv_text(columns, []))
-            return
+            return None
         raise ResumeError(
             str(path), "", f"missing, but the checkpoint is at episode {keep_episodes}"
         )
-    with path.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    try:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            reader = csv.DictReader(fh)
+            rows = list(reader)
+            header = list(reader.fieldnames or [])
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ResumeError(str(path), "", f"not a readable CSV file ({exc})") from None
+    extra = [c for c in header if c not in columns]
+    if extra:
+        raise ResumeError(
+            str(path),
+            "header",
+            f"found the column(s) {', '.join(extra)}, which this version does not write: "
+            f"resuming would drop them; allowed: the columns {', '.join(columns)} (restore "
+            "the file, or start a new run)",
+        )
     try:
         episodes = [int(r["episode"]) for r in rows]
     except (KeyError, TypeError, ValueError):
         raise ResumeError(str(path), "episode", "a row has no valid episode number") from None
-    kept = [r for r, e in zip(rows, episodes, strict=True) if e < keep_episodes]
     kept_eps = [e for e in episodes if e < keep_episodes]
     if kept_eps != list(range(keep_episodes)):
         missing = sorted(set(range(keep_episodes)) - set(kept_eps))
@@ -183,6 +196,19 @@ def prepare_resumed_metrics(path: Path, columns: Sequence[str], keep_episodes: i
             f"{what}, but the checkpoint is at episode {keep_episodes}; resuming would lose "
             "them: restore the file, or start a new run",
         )
+    return rows
+
+
+def prepare_resumed_metrics(path: Path, columns: Sequence[str], keep_episodes: int) -> None:
+    """:func:`check_resumed_metrics`, then move the rows after episode ``keep_episodes - 1``
+    to ``metrics_dropped_<time>.csv`` and rewrite ``path`` atomically (with the header of
+    ``columns``)."""
+    rows = check_resumed_metrics(path, columns, keep_episodes)
+    if rows is None:
+        atomic_write_text(path, _csv_text(columns, []))
+        return
+    episodes = [int(r["episode"]) for r in rows]
+    kept = [r for r, e in zip(rows, episodes, strict=True) if e < keep_episodes]
     dropped = [r for r, e in zip(rows, episodes, strict=True) if e >= keep_episodes]
     if dropped:
         stamp = time.strftime("%Y-%m-%d_%H-%M-%S")

@@ -25,7 +25,7 @@ OBJECTIVES = ("steps",)
 def episode_costs(metrics: Path, k_max: int, last: int = 100, penalty: float = 2.0) -> np.ndarray:
     """The last ``last`` episodes of one ``metrics.csv``: steps, or ``penalty * k_max`` where the
     episode failed; shape (min(last, episodes),)."""
-    with metrics.open(newline="") as fh:
+    with metrics.open(newline="", encoding="utf-8-sig") as fh:
         rows = list(csv.DictReader(fh))[-last:]
     if not rows:
         raise ValueError(f"{metrics}: no episodes")

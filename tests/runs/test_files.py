@@ -71,6 +71,39 @@ def test_resume_refuses_when_rows_before_the_checkpoint_are_missing(
     assert path.read_text() == before  # nothing rewritten
 
 
+@pytest.mark.parametrize("rename", [False, True])
+def test_resume_refuses_a_column_it_would_drop(tmp_path: Path, rename: bool) -> None:
+    """A column added by hand (or a renamed one, which also leaves its own cells empty):
+    refused naming it (before: rewritten without it, silently)."""
+    path = tmp_path / "metrics.csv"
+    write_rows(path, [0, 1, 2])
+    lines = path.read_text().splitlines()
+    if rename:
+        lines[0] = lines[0].replace("steps", "step_count")
+    else:
+        lines = [lines[0] + ",note"] + [line + ",x" for line in lines[1:]]
+    path.write_text("\n".join(lines) + "\n")
+    before = path.read_text()
+    found = "step_count" if rename else "note"
+    with pytest.raises(ResumeError) as exc:
+        prepare_resumed_metrics(path, COLUMNS, keep_episodes=3)
+    assert str(exc.value) == (
+        f"{path}: header: found the column(s) {found}, which this version does not write: "
+        "resuming would drop them; allowed: the columns episode, steps, wall_time (restore the "
+        "file, or start a new run)"
+    )
+    assert path.read_text() == before
+
+
+def test_resume_reads_a_file_saved_with_a_byte_order_mark(tmp_path: Path) -> None:
+    """A spreadsheet's UTF-8 BOM is not part of the first column's name."""
+    path = tmp_path / "metrics.csv"
+    write_rows(path, [0, 1, 2, 3])
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    prepare_resumed_metrics(path, COLUMNS, keep_episodes=3)
+    assert episodes_in(path) == [0, 1, 2] and not path.read_bytes().startswith(b"\xef")
+
+
 def test_resume_refuses_a_missing_metrics_file(tmp_path: Path) -> None:
     with pytest.raises(ResumeError, match="missing, but the checkpoint is at episode 3"):
         prepare_resumed_metrics(tmp_path / "metrics.csv", COLUMNS, keep_episodes=3)

@@ -243,6 +243,18 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
             "task=[dual_peg,single_peg]: a list merges the options into one config; allowed: one "
             "option (task=<name>), or a sweep over them: -m task=dual_peg,single_peg",
         ),
+        (
+            ["hydra.output_subdir=null"],  # it would switch off the run-folder guards
+            "error: command line: hydra.output_subdir: found 'null'; allowed: no "
+            "hydra.output_subdir (mddpg sets it:",
+        ),
+        (
+            ["agent.actor_hidden.first=32"],
+            "agent.actor_hidden.first: agent.actor_hidden is a list, whose items are numbered "
+            "0, 1, ...; found 'first'; allowed: agent.actor_hidden.<number>=<value>, or "
+            "agent.actor_hidden=[...] for all of it",
+        ),
+        (["train.threads=100000"], "train.threads: found the number 100000; allowed: a number <="),
         (["exp=fig7"], "exp=fig7: a sweep (variant: sim_fuzzy_ou,sim_time_force_ou,"),
         (["exp=fig7"], "given without -m; allowed: mddpg-train -m exp=fig7 ..."),
         (
@@ -847,6 +859,34 @@ def test_a_value_set_by_an_experiment_or_variant_file_names_that_file(tmp_path: 
     )
 
 
+def test_a_run_larger_than_the_memory_is_one_line(tmp_path: Path) -> None:
+    """numpy's MemoryError (a 447 GiB replay) ends in one line naming what sizes a run
+    (before: a traceback)."""
+    result = run_cli([f"hydra.run.dir={tmp_path}/run", *TINY, "agent.replay_size=10000000000"],
+                     tmp_path)  # fmt: skip
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    assert result.stderr.strip().splitlines()[-1] == (
+        "error: not enough memory: Unable to allocate 447. GiB for an array with shape "
+        "(10000000000, 12) and data type float32; allowed: sizes that fit this machine's memory "
+        "(agent.replay_size, agent.actor_hidden, agent.critic_hidden, agent.batch_size, "
+        "train.parallel_seeds)"
+    )
+
+
+def test_out_of_memory_reads_torchs_allocator_message() -> None:
+    from mddpg.cli import out_of_memory
+
+    torch_error = RuntimeError(
+        "[enforce fail at alloc_cpu.cpp:121] err == 0. DefaultCPUAllocator: can't allocate "
+        "memory: you tried to allocate 48000000000 bytes. Error code 12 (Cannot allocate memory)"
+    )
+    assert out_of_memory(torch_error).startswith(
+        "not enough memory: err == 0. DefaultCPUAllocator: can't allocate memory: you tried to "
+        "allocate 48000000000 bytes."
+    )
+    assert out_of_memory(RuntimeError("something else")) is None
+
+
 def test_did_you_mean_names_the_keys_a_short_name_is_a_word_of() -> None:
     from mddpg.schema import did_you_mean
 
@@ -861,7 +901,8 @@ def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte
 ) -> None:
     """Hydra makes the job's folder, log and .hydra/ before the command's checks: a refused
     ``mddpg-train`` (default folder or hydra.run.dir), ``mddpg-eval``, ``mddpg-report`` or a
-    plot command leaves none of them; a refused ``resume=`` leaves the run as it was (no .hydra/resume_*)."""
+    plot command leaves none of them; a refused ``resume=`` leaves the run as it was (no
+    .hydra/resume_*, config_summary.txt as it was)."""
     for args in (["+unknown=x"], ["controller.b=1.5"], ["agent.batch_size=0"]):
         result = run_cli([*args, *TINY], tmp_path)
         assert result.returncode == 1 and result.stderr.startswith("error: "), result.stderr
@@ -876,6 +917,8 @@ def test_a_refused_command_leaves_no_folder_and_a_refused_resume_changes_no_byte
     kept = files()
     commands = [
         ([f"resume={run}", "train.episodes=6", "agent.batch_size=0"], "mddpg.train"),
+        ([f"resume={run}", "train.episodes=2"], "mddpg.train"),  # fewer than the run has:
+        # refused before the summary is printed and config_summary.txt rewritten
         ([f"run={run}", "episodes=0"], "mddpg.evaluate"),
         ([f"runs=[{run}]", f"out={tmp_path / 'report'}", "last_n=0"], "mddpg.report.app"),
         ([f"runs=[{run}]", "window=0"], "mddpg.analysis.plot_curves"),  # default folders
