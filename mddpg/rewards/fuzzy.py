@@ -74,6 +74,18 @@ class PointwiseBatch:
         return known[system.output]
 
 
+def check_reward_inputs(system: RuleSystem) -> None:
+    """A reward table's crisp inputs must be exactly :data:`INPUTS` (what the fuzzy reward
+    feeds it): else :class:`RewardConfigError` naming the table's file."""
+    if set(system.inputs) != set(INPUTS):
+        raise RewardConfigError(
+            system.source,
+            "variables",
+            f"found the inputs {', '.join(system.inputs)}; allowed: exactly the inputs the "
+            f"fuzzy reward feeds, {', '.join(INPUTS)}",
+        )
+
+
 class FuzzyReward(StepReward):
     """``r2 = system(depth, dz, force = f_max, moment = m_max)``, plus ``r1`` on success.
 
@@ -92,14 +104,8 @@ class FuzzyReward(StepReward):
     ) -> None:
         super().__init__(use_success_bonus, failure_penalty)
         self.system = table if isinstance(table, RuleSystem) else load_rule_system(table)
+        check_reward_inputs(self.system)
         self._points = PointwiseBatch.build(self.system)
-        if set(self.system.inputs) != set(INPUTS):
-            raise RewardConfigError(
-                self.system.source,
-                "variables",
-                f"found the inputs {', '.join(self.system.inputs)}; allowed: exactly the inputs "
-                f"the fuzzy reward feeds, {', '.join(INPUTS)}",
-            )
 
     def at(self, depth: Any, dz: Any, f_max: Any, m_max: Any, goal_depth: float) -> np.ndarray:
         values = {"depth": depth, "dz": dz, "force": f_max, "moment": m_max}

@@ -312,7 +312,10 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     if cfg["reward"].get("kind") == "fuzzy":
         from mddpg.fuzzy import load_rule_system
 
+        from mddpg.rewards.fuzzy import check_reward_inputs
+
         table = load_rule_system(cfg["reward_rules"], name=sources.get("reward_rules"))
+        check_reward_inputs(table)
     bounds = parse_bounds(
         cfg["exploration_rules"], source=_label(sources, "exploration_rules", "exploration_rules")
     )

@@ -103,6 +103,28 @@ def test_fuzzy_reward_rejects_a_table_with_other_inputs() -> None:
     )
 
 
+def test_the_config_check_refuses_a_reward_table_with_other_inputs() -> None:
+    """Before anything is printed or built (and in a sweep's check of each swept value): the
+    same error as the reward's (before: only when the reward was built, after the summary)."""
+    from mddpg.config import compose_plain
+    from mddpg.runs.compose import check_config
+
+    cfg = compose_plain("train", [])
+    cfg["reward_rules"] = {
+        "variables": {
+            "depth": {"universe": [0, 1], "terms": {"even": ["lo", "hi"]}},
+            "dz": {"universe": [0, 1], "terms": {"even": ["lo", "hi"]}},
+        },
+        "sets": {"s": {"grid": {"rows": "depth", "cols": "dz", "values": [[0, 1], [1, 0]]}}},
+    }
+    with pytest.raises(RewardConfigError) as info:
+        check_config(cfg, {"reward_rules": "rules/reward/lst.yaml"})
+    assert str(info.value) == (
+        "rules/reward/lst.yaml: variables: found the inputs depth, dz; allowed: exactly the "
+        "inputs the fuzzy reward feeds, depth, dz, force, moment"
+    )
+
+
 @pytest.mark.parametrize("bonus,penalty", [(True, 0.0), (False, 0.0), (True, 1.5)])
 def test_step_part_recovers_the_per_step_term(bonus: bool, penalty: float) -> None:
     rew = FuzzyReward(PAPER, use_success_bonus=bonus, failure_penalty=penalty)
