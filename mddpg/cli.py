@@ -51,6 +51,13 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
         where = f"{mark.name}, line {mark.line + 1}" if mark is not None else "a YAML file"
         problem = " ".join(str(p) for p in (marked.context, marked.problem) if p)
         return f"{where}: YAML error: {problem}"
+    ambiguous = re.match(r"Ambiguous value for argument '([^=']+)=([^']*)'", str(exc))
+    if ambiguous:  # Hydra's three hints, as one line
+        key, value = ambiguous[1], ambiguous[2]
+        return (
+            f"{key}={value}: a value with a comma, given without -m; allowed: a sweep over it "
+            f"(-m {key}={value}), a list ({key}=[{value}]) or a string ({key}='{value}')"
+        )
     no_group = re.fullmatch(r"Could not override '([^']+)'\. No match in the defaults list\.",
                             _first_line(str(exc)))  # fmt: skip
     if no_group:

@@ -167,9 +167,34 @@ def check_swept_values(master: Any, check_job: Callable[[Any], None]) -> None:
         HydraConfig.instance().cfg = saved
 
 
+def check_job_subdir(hc: Any) -> None:
+    """``hydra.sweep.subdir`` must differ between the jobs: a constant (no ``${...}``, e.g.
+    ``hydra.sweep.subdir=same``) puts every job of the sweep into one folder, where the
+    second finds the first's run (refused as "in use" at run time). ConfigError."""
+    from omegaconf import OmegaConf
+
+    raw = OmegaConf.to_container(hc.sweep, resolve=False).get("subdir")  # type: ignore[union-attr]
+    if raw is None or "${" in str(raw):
+        return
+    params = dict(hc.sweeper.get("params") or {})
+    parsed = _parsed(list(hc.overrides.task), params)
+    listed = any(_discrete(o) and len(list(o.sweep_string_iterator())) > 1 for _, _, o in parsed)
+    drawn = any(o.is_sweep_override() and not _discrete(o) for _, _, o in parsed)  # a tuner's
+    if not (listed or drawn):
+        return  # one job: a folder of its own name is fine
+    raise ConfigError(
+        "command line",
+        "hydra.sweep.subdir",
+        f"found {str(raw)!r}, the same folder for every job of the sweep; allowed: a subdir "
+        "that differs per job, e.g. ${hydra.job.num} (the default) or "
+        "${hydra.job.override_dirname}",
+    )
+
+
 def check_multirun(hc: Any) -> None:
     """The checks of :class:`SweepGuard` on the composed ``hydra`` node: ConfigError."""
     check_sweep_folder(Path(str(hc.sweep.dir)))
+    check_job_subdir(hc)
     check_not_resumed(list(hc.overrides.task))
     params = dict(hc.sweeper.get("params") or {})
     for source, key, value in empty_sweeps(list(hc.overrides.task), params):

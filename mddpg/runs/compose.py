@@ -311,7 +311,6 @@ def check_config(cfg: Mapping[str, Any], sources: Mapping[str, str] | None = Non
     table = None
     if cfg["reward"].get("kind") == "fuzzy":
         from mddpg.fuzzy import load_rule_system
-
         from mddpg.rewards.fuzzy import check_reward_inputs
 
         table = load_rule_system(cfg["reward_rules"], name=sources.get("reward_rules"))

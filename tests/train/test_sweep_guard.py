@@ -70,6 +70,20 @@ def test_a_sweep_of_no_values_is_refused_before_any_folder(tmp_path: Path) -> No
     assert not (tmp_path / "multirun").exists()
 
 
+def test_one_subdir_for_every_job_is_refused_before_any_folder(tmp_path: Path) -> None:
+    """``hydra.sweep.subdir=same`` with two jobs: the second job would find the first's run
+    (before: "RunInUseError raised while resolving interpolation: ... hydra.sweep.dir ... in
+    use by another mddpg process"). One job may have a folder of its own name."""
+    result = mddpg_train(["seed=0,1", "hydra.sweep.subdir=same"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: command line: hydra.sweep.subdir: found 'same', the same folder for every job "
+        "of the sweep; allowed: a subdir that differs per job, e.g. ${hydra.job.num} (the "
+        "default) or ${hydra.job.override_dirname}"
+    )
+    assert not (tmp_path / "multirun").exists()
+
+
 def test_swept_jobs_try_each_value_once_with_the_first_of_the_others() -> None:
     jobs = swept_jobs(
         ["seed=0,1,2", "train.episodes=3", "agent.tau=interval(0.001,0.01)"],

@@ -255,6 +255,11 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
             "agent.actor_hidden=[...] for all of it",
         ),
         (["train.threads=100000"], "train.threads: found the number 100000; allowed: a number <="),
+        (
+            ["seed=1,2"],
+            "error: seed=1,2: a value with a comma, given without -m; allowed: a sweep over it "
+            "(-m seed=1,2), a list (seed=[1,2]) or a string (seed='1,2')",
+        ),
         (["exp=fig7"], "exp=fig7: a sweep (variant: sim_fuzzy_ou,sim_time_force_ou,"),
         (["exp=fig7"], "given without -m; allowed: mddpg-train -m exp=fig7 ..."),
         (
