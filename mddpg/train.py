@@ -369,7 +369,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
     from hydra.core.hydra_config import HydraConfig
 
     from mddpg.config import to_plain
-    from mddpg.runs.parallel import is_parallel_run, load_parallel, train_parallel
+    from mddpg.runs.parallel import is_parallel_run, load_parallel, seed_folder, train_parallel
 
     plain = to_plain(cfg)
     hc = HydraConfig.get()
@@ -398,7 +398,10 @@ def main(cfg: Any) -> dict[str, Any] | None:
                 "run writes into its own folder)",
             )
         plain = resumed_config(saved, plain, given)
-        sources = {"app": f"{run_dir / '.hydra' / 'config.yaml'} (resumed run)"}
+        # the config resumed is the one its checkpoint saved (the run was trained with it;
+        # .hydra/config.yaml is Hydra's record of the command line, not read back)
+        first = run_dir if resume_states is None else seed_folder(run_dir, int(saved["seed"]))
+        sources = {"app": f"{first / CHECKPOINT} (the resumed run's config)"}
         out_dir = run_dir
     try:
         tables = check_config(plain, sources)  # every check before anything is printed or built

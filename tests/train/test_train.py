@@ -174,7 +174,7 @@ def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> 
     ):  # fmt: skip
         wrong = run_cli([f"resume={run}", *args], tmp_path)
         assert wrong.returncode == 1 and "Traceback" not in wrong.stderr, wrong.stderr[-2000:]
-        assert message in wrong.stderr and "(resumed run)" not in wrong.stderr, wrong.stderr
+        assert message in wrong.stderr and "resumed run's config" not in wrong.stderr, wrong.stderr
     missing = run_cli([f"resume={tmp_path / 'nope'}"], tmp_path)
     assert missing.returncode == 1 and "no checkpoint.pt there (no such folder)" in missing.stderr
     assert not (tmp_path / "nope").exists()
@@ -192,6 +192,24 @@ def test_resume_from_the_command_line_keeps_the_run_settings(tmp_path: Path) -> 
             f"resume={run} continues it)"
         )
     assert {p: p.read_bytes() for p in kept} == kept
+
+
+def test_a_mistake_in_the_resumed_config_names_the_checkpoint(tmp_path: Path) -> None:
+    """The config resumed is the checkpoint's (not .hydra/config.yaml, which still holds the
+    key here): the error names checkpoint.pt (before: .hydra/config.yaml)."""
+    from mddpg.runs.files import load_checkpoint, save_checkpoint
+
+    run = tmp_path / "run"
+    first = run_cli([f"hydra.run.dir={run}", *TINY, "train.episodes=2"], tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    state = load_checkpoint(run / "checkpoint.pt")
+    del state["config"]["controller"]["b"]
+    save_checkpoint(run / "checkpoint.pt", state)
+    result = run_cli([f"resume={run}", "train.episodes=3"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        f"error: {run / 'checkpoint.pt'} (the resumed run's config): controller.b: missing key"
+    )
 
 
 def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
