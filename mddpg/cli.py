@@ -62,6 +62,17 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
                             _first_line(str(exc)))  # fmt: skip
     if no_group:
         return _not_a_group(no_group[1], schema)
+    in_file = re.fullmatch(
+        r"In '([^']+)': Could not override '([^']+)'\.(?: No match in the defaults list\.)?",
+        _first_line(str(exc)),
+    )
+    if in_file:  # a user's exp file: '- override /taks: dual_peg'
+        return _no_group_to_override(in_file[1], in_file[2])
+    twice = re.fullmatch(r"(\S+) appears more than once in the final defaults list",
+                         _first_line(str(exc)))  # fmt: skip
+    twice = twice or re.match(r"Multiple values for (\S+)\. To override a value use", str(exc))
+    if twice:
+        return _chosen_twice(twice[1])
     appended = re.search(r"Could not append to config\. An item is already at '([^']+)'", str(exc))
     if appended:
         key = appended[1]
@@ -120,6 +131,12 @@ def _missing_option(exc: Any) -> str:
     given = [a for a in sys.argv[1:] if _chooses(a, group, name)]
     shown = given[0] if given else f"{group}={name}"
     options = [o for o in options if ".hydra/" not in o]  # run folders under a searched one
+    if not given:  # chosen by a file the command line chose (exp=mine: override /task: x)
+        from mddpg.resources import shown_path
+
+        entry = next((e for e in _chosen_entries(group) if e[2] == name), None)
+        if entry is not None:
+            shown = f"{shown_path(entry[0])}: defaults: '{entry[1]}: {entry[2]}'"
     key, _, value = shown.partition("=")
     if value.endswith((".yaml", ".yml")) and not Path(value).expanduser().is_file():
         from mddpg.resources import list_names
@@ -136,6 +153,35 @@ def _missing_option(exc: Any) -> str:
 
 
 _SHOWN_OPTIONS = 40  # a group's options listed in an error at most
+
+
+def _chosen_entries(group: str) -> list[tuple[Path, str, str]]:
+    """``(file, entry key, value)`` of the defaults-list entries for ``group`` (``task``,
+    ``/task``, ``override /task``) in the files of the options chosen on the command line
+    (``exp=mine``: conf/exp/mine.yaml, the user's copy first): where a choice that is not on
+    the command line comes from."""
+    import yaml
+
+    from mddpg.resources import config_dirs
+
+    out = []
+    for arg in sys.argv[1:]:
+        key, sep, value = arg.partition("=")
+        chosen = key.lstrip("+~").split("@")[0]
+        if not sep or not value or chosen.startswith("hydra") or "." in chosen:
+            continue
+        path = next((d / chosen / f"{value}.yaml" for d in config_dirs()
+                     if (d / chosen / f"{value}.yaml").is_file()), None)  # fmt: skip
+        try:
+            data = yaml.safe_load(path.read_text()) if path else None
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            continue
+        for entry in (data or {}).get("defaults") or [] if isinstance(data, dict) else []:
+            if isinstance(entry, dict) and len(entry) == 1:
+                (k, v), = entry.items()
+                if str(k).removeprefix("override ").strip().lstrip("/") == group:
+                    out.append((path, str(k), str(v)))
+    return out
 
 
 def _bad_defaults_entry(missing: str, group: str, name: str, message: str) -> str:
@@ -167,6 +213,45 @@ def _bad_defaults_entry(missing: str, group: str, name: str, message: str) -> st
     return (
         f"{where}: '{missing}': no such config; allowed: an entry '<group>: <option>' "
         f"(e.g. 'task: dual_peg') or the name of a config file{hint}"
+    )
+
+
+def _no_group_to_override(parent: str, group: str) -> str:
+    """``override /taks: x`` in ``parent``'s defaults list (``exp/mine``): no such group."""
+    from mddpg.resources import config_dirs, list_groups, shown_path
+
+    groups = list_groups()
+    path = next((d / f"{parent}.yaml" for d in config_dirs() if (d / f"{parent}.yaml").is_file()),
+                None)  # fmt: skip
+    where = f"{shown_path(path)}: defaults" if path else f"the defaults list of '{parent}'"
+    if "@" in group:  # 'task@exp.task': the file is not @package _global_
+        group, _, package = group.partition("@")
+        return (
+            f"{where}: 'override /{group}': the file's keys and overrides land under "
+            f"'{package.rsplit('.', 1)[0]}': its first line is not '# @package _global_'; "
+            "allowed: that line first (the file then sets keys of the whole config)"
+        )
+    return (
+        f"{where}: 'override /{group}': no config group '{group}' to override; allowed: one "
+        f"of {', '.join(groups)}{did_you_mean(group, groups)}"
+    )
+
+
+def _chosen_twice(group: str) -> str:
+    """A group chosen a second time by a file's defaults list without ``override``."""
+    from mddpg.resources import shown_path
+
+    entry = next((e for e in _chosen_entries(group) if not e[1].startswith("override")), None)
+    if entry is None:
+        return (
+            f"{group}: chosen twice in the defaults lists; allowed: 'override /{group}: <name>' "
+            "in a config that changes another's choice"
+        )
+    path, key, value = entry
+    return (
+        f"{shown_path(path)}: defaults: '{key}: {value}': {group} is chosen already (by "
+        f"{_app_file().rstrip(': ') or 'the command'}'s defaults); allowed: 'override "
+        f"/{group}: {value}' (a choice of another config's group is an override)"
     )
 
 

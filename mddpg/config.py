@@ -124,6 +124,24 @@ def stray_global_of(full_key: str) -> tuple[str, str] | None:
     return None
 
 
+def unpackaged_setter(group: str) -> str | None:
+    """The label of ``group``'s chosen file (a :data:`SETTING_GROUPS` group: ``exp``,
+    ``variant``) when its first line is not ``# @package _global_``, so that its keys land
+    under ``group`` (an unknown key of the config); else None (also outside a Hydra app)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if group not in SETTING_GROUPS or not HydraConfig.initialized():
+        return None
+    choice = HydraConfig.get().runtime.choices.get(group)
+    if not choice or choice == "null":
+        return None
+    try:
+        first = find_file(group, choice).read_text().split("\n", 1)[0]
+    except (ConfigNotFoundError, OSError, UnicodeDecodeError):
+        return None
+    return None if "@package _global_" in first else _source_file(group, choice)
+
+
 def _global_file_setting(group: str, package: str | None, full_key: str) -> str | None:
     """The label of ``group``'s chosen file when it is ``@package _global_`` and sets
     ``full_key`` or a node above it; else None (also outside a Hydra app)."""

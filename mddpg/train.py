@@ -170,13 +170,29 @@ def blamed_on_setter(exc: ConfigError, sources: Mapping[str, str]) -> ConfigErro
     """``exc`` naming the chosen ``exp=`` / ``variant=`` file when that file set the wrong value
     (not the task or table file whose key it is, which holds another value); ``exc`` itself
     when the command line set it or no such file did."""
-    from mddpg.config import command_overrides, override_key, setter_of, stray_global_of
+    from mddpg.config import (
+        command_overrides,
+        override_key,
+        setter_of,
+        stray_global_of,
+        unpackaged_setter,
+    )
 
     label = next((k for k, v in sources.items() if v == exc.source and k in _NODES), None)
     if label is None or not exc.key:
         return exc
     node = _NODES[label]
     full = f"{node}.{exc.key}" if node else exc.key
+    unpackaged = unpackaged_setter(full) if label == "app" and "unknown key" in exc.detail else None
+    if unpackaged is not None:  # conf/exp/mine.yaml without its header: keys under exp
+        article = "an" if full == "exp" else "a"
+        return ConfigError(
+            unpackaged,
+            full,
+            f"the file's keys land under '{full}', an unknown key of the config: its first line "
+            f"is not '# @package _global_'; allowed: that line first ({article} {full} file "
+            "sets keys of the whole config, e.g. train.episodes)",
+        )
     if any(override_key(o) in (full, *_parents(full)) for o in command_overrides()):
         return exc
     setter = setter_of(full)

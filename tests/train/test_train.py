@@ -805,6 +805,65 @@ def test_a_component_file_headed_package_global_is_named_with_the_fix(
     assert not (tmp_path / "run" / "metrics.csv").exists()
 
 
+GROUPS_LISTED = ("env, exp, exploration, hydra/launcher, reward, rules/controller, "
+                 "rules/exploration, rules/reward, task, variant")
+
+
+@pytest.mark.parametrize(
+    ("head", "entry", "message"),
+    [
+        (
+            "# @package _global_\n",
+            "override /task: nope",
+            "conf/exp/mine.yaml: defaults: 'override /task: nope': no such option; allowed: "
+            "dual_peg, dual_peg_authors, dual_peg_robot, quad_peg, single_peg, triple_peg",
+        ),
+        (
+            "# @package _global_\n",
+            "override /taks: dual_peg",
+            "conf/exp/mine.yaml: defaults: 'override /taks': no config group 'taks' to override; "
+            f"allowed: one of {GROUPS_LISTED} (did you mean 'task'?)",
+        ),
+        (
+            "# @package _global_\n",
+            "/task: single_peg",
+            "conf/exp/mine.yaml: defaults: '/task: single_peg': task is chosen already (by "
+            "conf/train.yaml's defaults); allowed: 'override /task: single_peg' (a choice of "
+            "another config's group is an override)",
+        ),
+        (
+            "",
+            "override /task: single_peg",
+            "conf/exp/mine.yaml: defaults: 'override /task': the file's keys and overrides "
+            "land under 'exp': its first line is not '# @package _global_'; allowed: that line "
+            "first (the file then sets keys of the whole config)",
+        ),
+        (
+            "",
+            "",  # no defaults list: its keys reach the config's check
+            "conf/exp/mine.yaml: exp: the file's keys land under 'exp', an unknown key of the "
+            "config: its first line is not '# @package _global_'; allowed: that line first (an "
+            "exp file sets keys of the whole config, e.g. train.episodes)",
+        ),
+    ],
+)
+def test_a_mistake_in_the_users_own_exp_file_names_the_file(
+    tmp_path: Path, head: str, entry: str, message: str
+) -> None:
+    """A user's ``conf/exp/mine.yaml``: each mistake names that file (before: "task=nope: no
+    such option", as if typed; Hydra's "In 'exp/mine': Could not override 'taks'"; "task
+    appears more than once in the final defaults list"; "conf/train.yaml: exp: unknown key")."""
+    (tmp_path / "conf" / "exp").mkdir(parents=True)
+    defaults = f"defaults:\n  - {entry}\n" if entry else ""
+    text = f"{head}{defaults}train:\n  episodes: 2\n"
+    (tmp_path / "conf" / "exp" / "mine.yaml").write_text(text)
+    result = run_cli(["exp=mine", *TINY, f"hydra.run.dir={tmp_path / 'run'}"], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip().startswith(f"error: {message}"), result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
+
+
 @pytest.mark.parametrize(
     ("entry", "message"),
     [
