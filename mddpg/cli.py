@@ -98,11 +98,42 @@ def format_hydra_error(exc: BaseException, schema: Any = None) -> str:
             f"{key}: ${{oc.env:{var}}}: the environment variable {var} is not set; allowed: set "
             f"it, or give a default: ${{oc.env:{var},<default>}}"
         )
+    missing_key = re.match(r"Interpolation key '([^']+)' not found", _first_line(str(exc)))
+    full_key = getattr(exc, "full_key", None)
+    if missing_key and full_key:
+        return _missing_interpolation(str(full_key), missing_key[1])
     keyed = _keyed_error(exc, schema)
     if keyed is not None:
         return keyed
     line = _first_line(str(exc))  # a project check in a resolver, its type lost on the way
     return line.removeprefix(f"{ConfigError.__name__} raised while resolving interpolation: ")
+
+
+def _missing_interpolation(key: str, target: str) -> str:
+    """``key: ${target}`` where the config has no ``target``: named where it was set (the
+    command line, or the file of the component whose key it is), with the fix for a table's
+    own keys (they are composed under its node, so ``${<node>.<key>}``)."""
+    from mddpg.config import COMPONENT_GROUPS, group_source
+
+    given = next((a for a in sys.argv[1:] if a.partition("=")[0].lstrip("+~") == key), None)
+    node = key.split(".", 1)[0]
+    group = next((g for g, n in COMPONENT_GROUPS if n == node), None)
+    if given is not None:
+        where = f"command line: {given}"
+    elif group is not None:
+        where = f"{group_source(group, node if group.startswith('rules/') else None)}: {key}"
+    else:
+        where = f"{_app_file()}{key}"
+    hint = ""
+    if given is None and group is not None and not target.startswith(f"{node}."):
+        hint = (
+            f" (a key of the config's top; this file's own keys are under {node}: "
+            f"${{{node}.{target}}})"
+        )
+    return (
+        f"{where}: ${{{target}}}: the config has no key {target}{hint}; allowed: an "
+        "interpolation of a key the composed config has, from its top"
+    )
 
 
 def _not_a_group(name: str, schema: Any) -> str:

@@ -274,6 +274,11 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         ),
         (["train.threads=100000"], "train.threads: found the number 100000; allowed: a number <="),
         (
+            ["controller.b=${nope}"],
+            "error: command line: controller.b=${nope}: ${nope}: the config has no key nope; "
+            "allowed: an interpolation of a key the composed config has, from its top",
+        ),
+        (
             ["seed=1,2"],
             "error: seed=1,2: a value with a comma, given without -m; allowed: a sweep over it "
             "(-m seed=1,2), a list (seed=[1,2]) or a string (seed='1,2')",
@@ -803,6 +808,31 @@ def test_a_component_file_headed_package_global_is_named_with_the_fix(
         f"the file without that line (its keys then land under {group})"
     )
     assert not (tmp_path / "run" / "metrics.csv").exists()
+
+
+def test_an_interpolation_in_a_users_table_names_the_file_and_the_tables_node(
+    tmp_path: Path,
+) -> None:
+    """``${sets.x...}`` in a reward table: its keys are composed under reward_rules, so the
+    key is not found; the error names the table and the full path to use (before:
+    "reward_rules.sets....: Interpolation key '...' not found", no file)."""
+    from mddpg.resources import find_file
+
+    text = find_file("rules/reward", "paper").read_text()
+    at = text.rfind("divide_by: -4")
+    (tmp_path / "rules" / "reward").mkdir(parents=True)
+    mine = text[:at] + "divide_by: ${sets.depth_dz.divide_by}" + text[at + len("divide_by: -4"):]
+    (tmp_path / "rules" / "reward" / "mine.yaml").write_text(mine)
+    result = run_cli(["rules/reward@reward_rules=mine", *TINY], tmp_path)
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert result.stderr.strip() == (
+        "error: rules/reward/mine.yaml: reward_rules.sets.force_moment.divide_by: "
+        "${sets.depth_dz.divide_by}: the config has no key sets.depth_dz.divide_by (a key of "
+        "the config's top; this file's own keys are under reward_rules: "
+        "${reward_rules.sets.depth_dz.divide_by}); allowed: an interpolation of a key the "
+        "composed config has, from its top"
+    )
+    assert not (tmp_path / "outputs").exists()
 
 
 GROUPS_LISTED = ("env, exp, exploration, hydra/launcher, reward, rules/controller, "
