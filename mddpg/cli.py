@@ -499,9 +499,19 @@ folder's lock and refuses a folder that holds a run, a report or an evaluation
 
 def guarded_override(args: list[str]) -> str | None:
     """One line for a command-line override of a :data:`GUARDED_HYDRA_KEYS` key (set, added,
-    forced or deleted); None when no argument does that."""
+    forced or deleted) or an empty ``hydra.run.dir`` / ``hydra.sweep.dir``; None when no
+    argument does that."""
     for arg in args:
-        key, _, value = arg.partition("=")
+        key, sep, value = arg.partition("=")
+        if sep and key.lstrip("+") in ("hydra.run.dir", "hydra.sweep.dir") and not value.strip(
+            "'\" "
+        ):
+            name = key.lstrip("+")
+            return (
+                f"command line: {name}: found an empty path (the job would write into the "
+                f"working directory); allowed: a folder, e.g. {name}=outputs/mine ({name}=. "
+                "for the working directory itself)"
+            )
         if key.lstrip("+~") in GUARDED_HYDRA_KEYS:
             found = f"found {value!r}" if value else "found a deletion"
             return (

@@ -274,6 +274,11 @@ def test_resume_refuses_a_metrics_file_cut_short(tmp_path: Path) -> None:
         ),
         (["train.threads=100000"], "train.threads: found the number 100000; allowed: a number <="),
         (
+            ["hydra.run.dir="],  # before: trained into the working directory
+            "error: command line: hydra.run.dir: found an empty path (the job would write into "
+            "the working directory); allowed: a folder, e.g. hydra.run.dir=outputs/mine",
+        ),
+        (
             ["controller.b=${nope}"],
             "error: command line: controller.b=${nope}: ${nope}: the config has no key nope; "
             "allowed: an interpolation of a key the composed config has, from its top",
