@@ -28,6 +28,8 @@ pool:               # keys that do not split variants (and every key below them)
   - train.threads
   - train.parallel_seeds
   - train.parallel_exact
+  - train.figures    # which PNGs a run drew (exp=paper: first; by hand: all)
+  - objective        # what a tuning sweeper read
 
 hydra:
   job:

@@ -209,7 +209,7 @@ def _chosen_entries(group: str) -> list[tuple[Path, str, str]]:
             continue
         for entry in (data or {}).get("defaults") or [] if isinstance(data, dict) else []:
             if isinstance(entry, dict) and len(entry) == 1:
-                (k, v), = entry.items()
+                ((k, v),) = entry.items()
                 if str(k).removeprefix("override ").strip().lstrip("/") == group:
                     out.append((path, str(k), str(v)))
     return out
@@ -503,8 +503,10 @@ def guarded_override(args: list[str]) -> str | None:
     argument does that."""
     for arg in args:
         key, sep, value = arg.partition("=")
-        if sep and key.lstrip("+") in ("hydra.run.dir", "hydra.sweep.dir") and not value.strip(
-            "'\" "
+        if (
+            sep
+            and key.lstrip("+") in ("hydra.run.dir", "hydra.sweep.dir")
+            and not value.strip("'\" ")
         ):
             name = key.lstrip("+")
             return (

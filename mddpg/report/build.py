@@ -98,7 +98,7 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
             ".hydra/config.yaml and their evaluation (eval_episodes.csv)",
         )
     check_pool(settings.pool, runs, settings.source)
-    check_distinct(runs, settings.source)
+    check_distinct(runs, settings.source, settings.pool)
     variants = group(runs, settings.pool)
     verdict_settings = Settings(settings.last_n, settings.min_runs, settings.bootstrap)
     pending: Beside[list[ClaimResult]] | None = None
@@ -122,11 +122,11 @@ def build_report(settings: ReportSettings, out: Path) -> Document:
     figures = _curve_figures(variants, results, curve_map, settings, out)
     traces = _traces(results, out) if settings.traces else []
 
-    claims_t, claims_rec = claims_table(results)
+    claims_t, claims_rec = claims_table(results, settings.bootstrap.confidence)
     comp_t, comp_rec = comparisons_tables(results)
     var_t, var_rec = variants_table(variants)
-    final_t, final_rec = final_table(final, settings.last_n)
-    eval_t, eval_rec = eval_table(tests)
+    final_t, final_rec = final_table(final, settings.last_n, settings.bootstrap.confidence)
+    eval_t, eval_rec = eval_table(tests, settings.bootstrap.confidence)
     write_csv(out / "claims.csv", claims_rec)
     write_csv(out / "comparisons.csv", comp_rec)
     write_csv(out / "variants.csv", var_rec)
@@ -388,6 +388,8 @@ def _method(settings: ReportSettings) -> list[str]:
         "than b) is rliable's (Mann-Whitney U / (n_a n_b), ties counted half).",
         "Learning curves: each run's moving average over the last "
         f"{settings.window} episodes, then the mean over the variant's runs with a pointwise "
-        "bootstrap band (whole curves resampled); runs of different lengths are cut to the "
-        "shortest.",
+        "bootstrap band (each episode's runs resampled on their own: a marginal band, not one "
+        "of whole curves); runs of different lengths are cut to the shortest. Two tables' "
+        "intervals of one statistic come from separate resamplings and may differ in the last "
+        "digit.",
     ]

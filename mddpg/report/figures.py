@@ -49,8 +49,8 @@ class Curve:
 
 
 def curves(variant: Variant, window: int, boot: Bootstrap) -> list[Curve]:
-    """The :data:`CURVE_METRICS` curves of a variant (runs cut to the shortest one; every
-    metric resampled with the same runs)."""
+    """The :data:`CURVE_METRICS` curves of a variant (runs cut to the shortest one; a
+    pointwise band: rliable resamples the runs of each episode and metric on their own)."""
     runs = [r for r in variant.runs if r.episodes > 0]
     if not runs:
         return []

@@ -43,6 +43,11 @@ def _est(prefix: str, e: Estimate) -> Record:
     return {f"{prefix}": e.point, f"{prefix}_lo": e.lo, f"{prefix}_hi": e.hi, f"{prefix}_n": e.n}
 
 
+def ci_name(confidence: float) -> str:
+    """``"95% CI"`` for ``confidence`` 0.95 (the tables' interval, as the settings give it)."""
+    return f"{100 * confidence:g}% CI"
+
+
 def verdict_class(verdict: str) -> str:
     """The CSS class of a verdict cell."""
     return "v-" + verdict.replace(" ", "-")
@@ -52,7 +57,9 @@ def verdict_class(verdict: str) -> str:
 SYMBOLS = {"supported": "✔", "contradicted": "✘", "inconclusive": "?", NOT_RUN: "–"}
 
 
-def claims_table(results: Sequence[ClaimResult]) -> tuple[Table, list[Record]]:
+def claims_table(
+    results: Sequence[ClaimResult], confidence: float = 0.95
+) -> tuple[Table, list[Record]]:
     """One row per claim: id, figure, statement, verdict, and one line of evidence per
     comparison (its difference d with the interval, or why it was not run)."""
     rows, records, classes = [], [], {}
@@ -79,7 +86,13 @@ def claims_table(results: Sequence[ClaimResult]) -> tuple[Table, list[Record]]:
     table = Table(
         "claims-table",
         "Claims",
-        ["claim", "figure", "statement", "verdict", "evidence: d (> 0: a better) [95% CI]"],
+        [
+            "claim",
+            "figure",
+            "statement",
+            "verdict",
+            f"evidence: d (> 0: a better) [{ci_name(confidence)}]",
+        ],
         rows,
         classes=classes,
         note="✔ supported, ✘ contradicted, ? inconclusive, – not run; the comparisons below "
@@ -195,8 +208,8 @@ def _row_record(row: Row) -> Record:
         "start": m.start or "",
         "aggregate": m.aggregate,
         "better": m.better,
-        "a": row.a_text,
-        "b": row.b_text,
+        "a_side": row.a_text,
+        "b_side": row.b_text,
         "a_variant": row.a_variant.id if row.a_variant else "",
         "a_label": row.a_variant.label if row.a_variant else "",
         "b_variant": row.b_variant.id if row.b_variant else "",
@@ -348,7 +361,9 @@ def skipped_table(skipped: Sequence[Skipped]) -> Table:
 
 
 # ------------------------------------------------------------------ performance
-def final_table(cells: Sequence[Sequence[Cell]], last_n: int) -> tuple[Table, list[Record]]:
+def final_table(
+    cells: Sequence[Sequence[Cell]], last_n: int, confidence: float = 0.95
+) -> tuple[Table, list[Record]]:
     """One row per variant: IQM [CI] of the training and evaluation metrics."""
     rows, records = [], []
     columns = ["variant", "runs"]
@@ -368,7 +383,7 @@ def final_table(cells: Sequence[Sequence[Cell]], last_n: int) -> tuple[Table, li
         records.extend(_cell_records(vcells))
     table = Table(
         "final-table",
-        "Final performance (IQM over runs [95% CI])",
+        f"Final performance (IQM over runs [{ci_name(confidence)}])",
         columns,
         rows,
         sub=frozenset(range(2, len(columns))),
@@ -403,7 +418,7 @@ def _cell_records(cells: Sequence[Cell]) -> list[Record]:
     ]
 
 
-def eval_table(rows: Sequence[EvalRow]) -> tuple[Table, list[Record]]:
+def eval_table(rows: Sequence[EvalRow], confidence: float = 0.95) -> tuple[Table, list[Record]]:
     """The 50-test tables: one row per variant, start and policy."""
     shown, records = [], []
     for r in rows:
@@ -426,7 +441,7 @@ def eval_table(rows: Sequence[EvalRow]) -> tuple[Table, list[Record]]:
     columns.append("runs with every test a success")
     table = Table(
         "eval-table",
-        "Test episodes: trained policy and P controller (mean over runs [95% CI])",
+        f"Test episodes: trained policy and P controller (mean over runs [{ci_name(confidence)}])",
         columns,
         shown,
         sub=frozenset(range(4, len(columns))),

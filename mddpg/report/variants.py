@@ -29,8 +29,11 @@ DEFAULT_POOL = (
     "train.threads",
     "train.parallel_seeds",
     "train.parallel_exact",
+    "train.figures",
+    "objective",
 )
-"""Keys that do not split variants: the seed and where/how a run ran, not what it learnt."""
+"""Keys that do not split variants: the seed and where/how a run ran, not what it learnt
+(``train.figures``: which PNGs it drew; ``objective``: what a tuning sweeper read)."""
 
 NAME_SUFFIXES = (".kind", ".name", ".mode", ".algo")
 """Keys that name a choice: preferred in labels (``reward.kind``, ``task.name``, ...)."""
@@ -104,14 +107,15 @@ def config_hash(flat: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def check_distinct(runs: Sequence[Run], source: str) -> None:
+def check_distinct(runs: Sequence[Run], source: str, pool: Iterable[str] = DEFAULT_POOL) -> None:
     """The same run given twice (a folder copied, or two sweeps of the same seeds and config
     in ``runs=``) would count one seed as two independent runs: narrower intervals, and
-    ``min_runs`` met by repetition. Two runs with equal seeds and equal configs but for where
-    and how they ran (:data:`DEFAULT_POOL`'s other keys) are one ConfigError on ``runs``."""
+    ``min_runs`` met by repetition. Two runs with equal seeds and equal configs but for the
+    ``pool`` keys (the ones that group them: where and how they ran) are one ConfigError on
+    ``runs``."""
     from mddpg.schema import ConfigError
 
-    where = [k for k in DEFAULT_POOL if k != "seed"]
+    where = [k for k in pool if k != "seed"]
     first: dict[tuple[Any, str], Run] = {}
     for run in runs:
         key = (run.seed, config_hash(identity(run.config, where)))

@@ -136,3 +136,37 @@ def test_one_run_given_twice_is_refused_but_seeds_of_a_variant_are_not(tmp_path:
         f"{tmp_path / 'c' / '1'} have seed 1 and the same config, so they would count as two "
         "independent runs; allowed: each run once (leave one of the folders out of runs=)"
     )
+
+
+def test_runs_alike_but_for_a_pooled_key_of_the_report_are_one_run_twice(tmp_path: Path) -> None:
+    """The duplicate check pools what the report's ``pool`` pools (before: always the default
+    list, so with ``pool=[..., agent.gamma]`` seed 0 of two gammas counted twice in one
+    variant)."""
+    from mddpg.report.variants import DEFAULT_POOL, check_distinct
+
+    make_run(tmp_path / "a" / "0", config(seed=0))
+    make_run(tmp_path / "b" / "0", config(seed=0, **{"agent.gamma": 0.9}))
+    runs, _ = discover([tmp_path])
+    check_distinct(runs, "conf/report.yaml")  # two variants by default
+    with pytest.raises(ConfigError, match="found one run twice: .* have seed 0"):
+        check_distinct(runs, "conf/report.yaml", [*DEFAULT_POOL, "agent.gamma"])
+
+
+def test_train_figures_does_not_split_variants(tmp_path: Path) -> None:
+    """exp=paper's runs draw ``train.figures=first``, hand runs ``all``: one variant."""
+    from mddpg.report.variants import group
+
+    make_run(tmp_path / "a" / "0", config(seed=0, **{"train.figures": "first"}))
+    make_run(tmp_path / "a" / "1", config(seed=1, **{"train.figures": "all"}))
+    runs, _ = discover([tmp_path])
+    assert len(group(runs)) == 1
+
+
+def test_the_tables_name_the_configured_confidence() -> None:
+    """bootstrap.confidence=0.8: the tables' titles say 80% (before: always 95%)."""
+    from mddpg.report.tables import ci_name, claims_table, eval_table, final_table
+
+    assert (ci_name(0.95), ci_name(0.8), ci_name(0.999)) == ("95% CI", "80% CI", "99.9% CI")
+    assert claims_table([], 0.8)[0].columns[-1] == "evidence: d (> 0: a better) [80% CI]"
+    assert final_table([], 100, 0.8)[0].title == "Final performance (IQM over runs [80% CI])"
+    assert "[80% CI]" in eval_table([], 0.8)[0].title

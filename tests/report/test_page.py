@@ -187,6 +187,8 @@ def test_csv_numbers_are_the_hand_computed_ones(report: Path) -> None:
     comp = rows(report / "comparisons.csv")[0]
     # runs' steps 15..19 and 25..29: IQM 17 and 27, d = 27 - 17 (lower is better)
     assert (float(comp["a"]), float(comp["b"]), float(comp["diff"])) == (17.0, 27.0, 10.0)
+    # the sides as the claim names them (before: overwritten by the estimates' columns)
+    assert (comp["a_side"], comp["b_side"]) == ("reward.kind=fuzzy", "reward.kind=time_force")
     assert float(comp["diff_lo"]) > 0 and float(comp["poi"]) == 1.0 and comp["a_n"] == "5"
     variants = rows(report / "variants.csv")
     assert [(v["label"], v["runs"], v["seeds"]) for v in variants] == [

@@ -181,9 +181,7 @@ def test_an_unknown_line_of_another_request_is_stale(fake_robot, make_link) -> N
     assert fake.verbs() == ["HELLO", "GET", "GET", "GET"]
 
 
-def test_a_move_answered_with_the_wrong_kind_is_decided_by_the_state(
-    fake_robot, make_link
-) -> None:
+def test_a_move_answered_with_the_wrong_kind_is_decided_by_the_state(fake_robot, make_link) -> None:
     """A MOVE answered with a PONG (it was executed): the link reads the state to decide,
     and the next MOVE is judged against the pose after it (before: the stale pose before it
     made a lost reply look unexecuted, and the MOVE was sent twice)."""

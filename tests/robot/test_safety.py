@@ -92,8 +92,9 @@ def test_a_reading_just_past_a_face_is_the_robots_execution_error():
     assert s.check(turned + np.array([0, 0, 0, 0, 0, 0.011]), FREE) == "workspace"
     exact = layer(workspace_tolerance=[0.0, 0.0])
     assert exact.check(face + np.array([1e-9, 0, 0, 0, 0, 0]), FREE) == "workspace"
-    with pytest.raises(ConfigError, match="workspace_tolerance: found \\[-0.1, 0.01\\]; "
-                       "allowed: two numbers >= 0"):
+    with pytest.raises(
+        ConfigError, match="workspace_tolerance: found \\[-0.1, 0.01\\]; allowed: two numbers >= 0"
+    ):
         layer(workspace_tolerance=[-0.1, 0.01])
 
 

@@ -826,7 +826,7 @@ def test_an_interpolation_in_a_users_table_names_the_file_and_the_tables_node(
     text = find_file("rules/reward", "paper").read_text()
     at = text.rfind("divide_by: -4")
     (tmp_path / "rules" / "reward").mkdir(parents=True)
-    mine = text[:at] + "divide_by: ${sets.depth_dz.divide_by}" + text[at + len("divide_by: -4"):]
+    mine = text[:at] + "divide_by: ${sets.depth_dz.divide_by}" + text[at + len("divide_by: -4") :]
     (tmp_path / "rules" / "reward" / "mine.yaml").write_text(mine)
     result = run_cli(["rules/reward@reward_rules=mine", *TINY], tmp_path)
     assert result.returncode == 1, result.stderr[-2000:]
@@ -840,8 +840,10 @@ def test_an_interpolation_in_a_users_table_names_the_file_and_the_tables_node(
     assert not (tmp_path / "outputs").exists()
 
 
-GROUPS_LISTED = ("env, exp, exploration, hydra/launcher, reward, rules/controller, "
-                 "rules/exploration, rules/reward, task, variant")
+GROUPS_LISTED = (
+    "env, exp, exploration, hydra/launcher, reward, rules/controller, "
+    "rules/exploration, rules/reward, task, variant"
+)
 
 
 @pytest.mark.parametrize(
