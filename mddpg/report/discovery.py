@@ -127,7 +127,7 @@ def load_run(folder: Path) -> Run | Skipped:
     config_file = folder / CONFIG_FILE
     if not config_file.is_file():
         return Skipped(folder, f"no {CONFIG_FILE.as_posix()}: its variant cannot be told", episodes)
-    config = _read_config(config_file)
+    config = _resumed_config(folder) or _read_config(config_file)
     if isinstance(config, str):
         return Skipped(folder, config, episodes)
     evaluations = {}
@@ -148,6 +148,26 @@ def load_run(folder: Path) -> Run | Skipped:
             episodes,
         )
     return Run(folder, config, metrics, evaluations)
+
+
+def _resumed_config(folder: Path) -> dict[str, Any] | str | None:
+    """A resumed run's config: its checkpoint's (``.hydra/config.yaml`` is the first
+    command's, so a resume with more ``train.episodes`` would be grouped, and its windows
+    read, as the run it continued). None for a run never resumed (``.hydra/resume_*``, its
+    own or its parallel run's, absent); the reason when the checkpoint cannot be read."""
+    parent = folder.parent
+    marks = [folder / ".hydra"]
+    if (parent / "parallel.yaml").is_file():  # a seed of a parallel run: resumed as a whole
+        marks.append(parent / ".hydra")
+    if not any(next(m.glob("resume_*"), None) for m in marks if m.is_dir()):
+        return None
+    from mddpg.runs.files import load_checkpoint
+
+    try:
+        config = load_checkpoint(folder / "checkpoint.pt").get("config")
+    except ConfigError as exc:
+        return f"resumed, and its checkpoint (the config it was resumed with) cannot be read: {exc}"
+    return config if isinstance(config, dict) else None
 
 
 def _read_config(file: Path) -> dict[str, Any] | str:

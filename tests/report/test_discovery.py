@@ -170,3 +170,22 @@ def test_the_tables_name_the_configured_confidence() -> None:
     assert claims_table([], 0.8)[0].columns[-1] == "evidence: d (> 0: a better) [80% CI]"
     assert final_table([], 100, 0.8)[0].title == "Final performance (IQM over runs [80% CI])"
     assert "[80% CI]" in eval_table([], 0.8)[0].title
+
+
+def test_a_resumed_run_is_read_with_the_config_it_was_resumed_with(tmp_path: Path) -> None:
+    """``resume=<run> train.episodes=40`` keeps .hydra/config.yaml (episodes 30): the report
+    reads the checkpoint's config, so the run is not grouped with 30-episode runs (before:
+    one variant of 30- and 40-episode runs, their windows at different stages)."""
+    from mddpg.runs.files import save_checkpoint
+
+    run = make_run(tmp_path / "a" / "0", config(seed=0, **{"train.episodes": 30}))
+    (run / ".hydra" / "resume_2026-12-20_10-00-00").mkdir()
+    resumed = config(seed=0, **{"train.episodes": 40})
+    save_checkpoint(run / "checkpoint.pt", {"episode": 40, "config": resumed})
+    make_run(tmp_path / "a" / "1", config(seed=1, **{"train.episodes": 30}))  # never resumed
+    runs, _ = discover([tmp_path])
+    by_seed = {r.seed: r.config["train"]["episodes"] for r in runs}
+    assert by_seed == {0: 40, 1: 30}
+    (run / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    runs, skipped = discover([tmp_path])
+    assert [s.path for s in skipped] == [run] and "resumed" in skipped[0].reason
