@@ -13,8 +13,9 @@ oriented so that ``d > 0`` means ``a`` is better.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,8 @@ RULE = (
     "supported if lo > -m, contradicted if hi < -m, else inconclusive. A side with fewer than "
     "{min_runs} runs makes the comparison inconclusive whatever its interval. A claim is "
     "supported when every comparison of it is, contradicted when any is, not run when none "
-    "could be evaluated, else inconclusive (also when some of its comparisons were not run)."
+    "could be evaluated, else inconclusive (also when some of its comparisons were not run, "
+    "e.g. a value of a listed where that no run has)."
 )
 """The verdict rule, as the report states it (format with confidence and min_runs)."""
 
@@ -228,7 +230,53 @@ def _missing_note(variants: Sequence[Variant], where: dict, what: str) -> str:
     return f"no run has {pairs} together ({what})"
 
 
+def _missing_items(variants: Sequence[Variant], where: Mapping[str, Any], what: str) -> list[str]:
+    """A note for each item of a list value in ``where`` that no variant has (with the other
+    keys): a claim over ``exploration.kind: [ou, param]`` with no param runs has not been
+    measured for param, which a supported verdict of the ou rows alone would hide."""
+    notes = []
+    for key, value in where.items():
+        if not (isinstance(value, list) and len(value) > 1):
+            continue
+        others = {k: v for k, v in where.items() if k != key}
+        for item in value:
+            if not select(variants, {**others, key: item}):
+                covered = ", ".join(shown(v) for v in value)
+                found = ", ".join(values_of(variants, key)) or "none"
+                notes.append(
+                    f"no run has {key}={shown(item)} ({what} covers {key} = {covered}; values "
+                    f"in the runs: {found})"
+                )
+    return notes
+
+
 def _rows(
+    claim: Claim,
+    index: int,
+    comparison: Comparison,
+    metric: MetricSpec,
+    variants: Sequence[Variant],
+    settings: Settings,
+) -> list[Row]:
+    """The comparison's rows: one per pair of variants compared, and a not-run row for each
+    item of a ``where`` list that no run has (:func:`_missing_items`)."""
+    side_a, side_b = comparison.sides()
+    label = comparison.label or metric.title(settings.last_n)
+    base = select(variants, comparison.where)
+    notes = _missing_items(variants, dict(comparison.where), "where") if base else []
+    for side, name in ((side_a, "side a"), (side_b, "side b")):
+        if base and side.value is None and side.where:
+            notes += _missing_items(base, dict(side.where), name)
+    rows = _matched_rows(claim, index, comparison, metric, variants, settings)
+    missing = [
+        Row(claim.id, index, label, metric, comparison.expect, float(comparison.margin),
+            side_a.text(), side_b.text(), note=note)
+        for note in notes
+    ]  # fmt: skip
+    return rows + missing
+
+
+def _matched_rows(
     claim: Claim,
     index: int,
     comparison: Comparison,

@@ -168,6 +168,39 @@ def test_absent_variants_are_not_run_with_the_reason(variants: list) -> None:
     assert row.note == "no run has reward.kind=time_force (side b; values in the runs: fuzzy)"
 
 
+def test_an_item_of_a_where_list_that_no_run_has_is_a_not_run_row(variants: list) -> None:
+    """``exploration.kind: [ou, none]`` with no ``none`` runs: the ou row is supported, and
+    the claim is not (before: supported on the ou row alone, the missing part silent)."""
+    res = run(
+        variants,
+        {
+            "metric": "final_steps",
+            "where": {"exploration.kind": ["ou", "none"]},
+            "a": {"reward.kind": "fuzzy"},
+            "b": {"reward.kind": "time_force"},
+        },
+    )
+    ou, missing = res.rows
+    assert ou.verdict == "supported" and missing.verdict == "not run"
+    assert missing.note == (
+        "no run has exploration.kind=none (where covers exploration.kind = ou, none; values in "
+        "the runs: feedback, feedback_ou, ou, param)"
+    )
+    assert res.verdict == "inconclusive"
+    side = run(
+        variants,
+        {
+            "metric": "final_steps",
+            "a": {"exploration.kind": ["feedback_ou", "feedback_param"]},
+            "b": {"exploration.kind": "ou"},
+            "expect": "not_worse",
+            "margin": 100,
+        },
+    )
+    assert [r.verdict for r in side.rows] == ["supported", "not run"]
+    assert side.rows[1].note.startswith("no run has exploration.kind=feedback_param (side a")
+
+
 def test_partners_differ_only_under_the_groups_the_sides_name() -> None:
     from mddpg.report.variants import Variant, flatten
     from mddpg.report.verdicts import partners
