@@ -342,7 +342,7 @@ def _compute(
     sa = scores(va, metric, side_a.policy, settings.last_n)
     row.a = estimate(sa, metric.aggregate, boot)
     notes = []
-    if metric.source == "train" and metric.episodes != "all":
+    if metric.source == "train" and metric.episodes not in ("all", "to_threshold"):
         n = metric.n or settings.last_n
         runs = {id(r): r for v in (va, vb) if v is not None for r in v.runs}.values()
         short = [r for r in runs if r.episodes < n]
@@ -371,7 +371,8 @@ def _compute(
         row.diff = difference(sign * sa, sign * sb, metric.aggregate, boot, paired=row.paired)
         row.poi = improvement(sign * sa, sign * sb, boot)
         n_min = min(row.a.n, row.b.n)
-        if row.paired:
+        if row.paired:  # the difference uses the runs that have both sides' metric
+            n_min = int(np.sum(np.isfinite(sa) & np.isfinite(sb)))
             notes.append("paired: the same runs")
     if n_min == 0:
         row.verdict = NOT_RUN

@@ -260,3 +260,25 @@ def test_the_rule_at_its_edges() -> None:
     assert combine(["supported", "not run"]) == "inconclusive"
     assert combine(["not run", "not run"]) == "not run" and combine([]) == "not run"
     assert combine(["supported", "inconclusive", "contradicted"]) == "contradicted"
+
+
+def test_a_paired_comparison_counts_the_runs_that_have_both_sides(tmp_path) -> None:
+    """7 runs; the trained policy's metric missing in runs 0-1, the P controller's in 2-3:
+    5 runs a side, 3 pairs. min_runs 5 makes it inconclusive (before: counted 5, verdict on
+    3 pairs)."""
+    nan = float("nan")
+    for seed in range(7):
+        mine = [nan] * 3 if seed in (0, 1) else [10.0 + seed] * 3
+        theirs = [nan] * 3 if seed in (2, 3) else [20.0 + seed] * 3
+        evals = {"random": {"mddpg": {"steps": mine}, "p_controller": {"steps": theirs}}}
+        make_run(tmp_path / str(seed), config(seed=seed), evals=evals)
+    runs, _ = discover([tmp_path])
+    metrics = {"test_steps": {"source": "eval", "column": "steps", "better": "lower"}}
+    res = run(
+        group(runs, DEFAULT_POOL),
+        {"metric": "test_steps", "a": {"policy": "mddpg"}, "b": {"policy": "p_controller"}},
+        metrics=metrics,
+    )
+    (row,) = res.rows
+    assert row.paired and row.a.n == row.b.n == 5
+    assert row.verdict == "inconclusive" and "fewer than 5 runs (min_runs)" in row.note
