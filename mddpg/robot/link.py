@@ -156,6 +156,10 @@ class LinkStats:
         return out
 
 
+MIN_HEARTBEAT = 0.05
+"""s: the shortest heartbeat period, whatever watchdog a robot announces."""
+
+
 def worst_case_seconds(cfg: LinkConfig, verb: str = "GET") -> float:
     """The longest one call of an idempotent ``verb`` (PING, GET, STOP, HOME, RESET) can take
     before it returns or raises (s; see the module docstring): every try reconnecting, every
@@ -540,8 +544,10 @@ class RobotLink:
     # ------------------------------------------------------------------ heartbeat
     def _heartbeat_period(self) -> float:
         period = self.config.heartbeat
-        if self.server is not None and self.server.watchdog > 0:
-            period = min(period, self.server.watchdog / 3) if period else period
+        if self.server is not None and self.server.watchdog > 0 and period:
+            # a third of the robot's watchdog, but no PING flood for a tiny one (a robot whose
+            # watchdog is below 0.15 s drops us anyway)
+            period = max(min(period, self.server.watchdog / 3), MIN_HEARTBEAT)
         return period
 
     def _start_heartbeat(self) -> None:

@@ -513,7 +513,7 @@ class ReplyAssembler:
             return ErrorReply(s, f[0], " ".join(f[1:]))
         if v == "HELLO" and len(f) == 6:
             try:
-                return HelloReply(
+                hello = HelloReply(
                     s,
                     f[0],
                     int(f[1]),
@@ -524,6 +524,14 @@ class ReplyAssembler:
                 )
             except ValueError as exc:
                 raise _frame_error(f"HELLO {s}: {exc}", s) from None
+            if hello.watchdog < 0 or hello.max_translation <= 0 or hello.max_rotation <= 0:
+                raise _frame_error(
+                    f"HELLO {s}: watchdog {hello.watchdog:g} s, limits "
+                    f"{hello.max_translation:g} mm, {hello.max_rotation:g} deg; allowed: a "
+                    "watchdog >= 0 (0: none) and limits > 0",
+                    s,
+                )
+            return hello
         if v in ("PONG", "STOPPED", "ERR", "HELLO"):
             raise _frame_error(f"{v} {s} with fields {' '.join(f)!r}", s)
         raise _frame_error(f"unknown reply verb '{v}' (seq {s})", s)

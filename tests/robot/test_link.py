@@ -404,6 +404,30 @@ def test_heartbeat_is_capped_by_the_watchdog(make_robot, make_link) -> None:
     assert robot.stats.watchdog_stops == 0 and link.stats.heartbeats >= 3
 
 
+def _hello(watchdog: float, mm: float = 1.0):
+    return lambda f: P.encode_reply(P.HelloReply(f.seq, "mddpg", 1, "fake", watchdog, mm, 0.5))
+
+
+def test_a_tiny_watchdog_does_not_flood_the_robot_with_pings(fake_robot, make_link) -> None:
+    """A robot announcing a 1 ms watchdog: a PING every 0.05 s at most (before: every 5 ms)."""
+    fake = fake_robot(lambda f, s: P.encode_reply(P.Pong(f.seq)), hello=_hello(0.001))
+    link = make_link(fake.port, heartbeat=1.0)
+    link.connect()
+    time.sleep(0.5)
+    assert 3 <= link.stats.heartbeats <= 11
+
+
+@pytest.mark.parametrize(("watchdog", "mm"), [(-1.0, 1.0), (10.0, 0.0)])
+def test_a_handshake_with_impossible_values_is_a_damaged_reply(
+    fake_robot, make_link, watchdog: float, mm: float
+) -> None:
+    fake = fake_robot(lambda f, s: None, hello=_hello(watchdog, mm))
+    link = make_link(fake.port, retries=1)
+    with pytest.raises(FrameError, match="allowed: a watchdog >= 0 \\(0: none\\) and limits > 0"):
+        link.connect()
+    assert not link.connected
+
+
 def test_without_heartbeat_the_watchdog_drops_us_and_we_reconnect(make_robot, make_link) -> None:
     robot = make_robot(watchdog=0.2)
     link = make_link(robot.port, heartbeat=0)
