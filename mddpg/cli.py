@@ -432,8 +432,6 @@ def known_value_error(exc: ValueError) -> str | None:
 def list_item_by_name(exc: ValueError, args: list[str]) -> str | None:
     """One line for an override that names a list's item by a word (``agent.actor_hidden.
     first=32``: OmegaConf's ``int('first')``); None for other errors."""
-    import re
-
     found = re.fullmatch(r"invalid literal for int\(\) with base 10: '(.*)'", str(exc))
     if found is None:
         return None
