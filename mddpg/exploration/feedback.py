@@ -17,7 +17,9 @@ Action space (Section IV-A), applied after every env step to the OU noise on the
   its own direction of motion pushes the noise mean toward a larger step in that direction; while
   the expert inserts, that is deeper. In this project's base frame (Z up, insertion along -z, so
   dz_e < 0 while inserting) the formula is exactly Eq. 14 as printed, ``B_mu tanh(dz_t - dz_e)``;
-  the factor makes the rule independent of the frame's orientation.
+  the factor makes the rule independent of the frame's orientation. Where the expert does not
+  insert the two differ: stepping up (F_z above F_ref) the sign is the printed formula's
+  opposite, and with dz_e = 0 (possible in the residual and direct modes) mu_z is 0.
 
 Parameter space (Section IV-B), applied at the end of every episode:
 
