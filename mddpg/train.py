@@ -24,6 +24,7 @@ from mddpg.runs.compose import (
     Tables,
     TrainAppSchema,
     build,
+    check_command_line_resume,
     check_config,
     check_seed_count,
     unreachable_goal,
@@ -406,6 +407,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
         # this command's own keys first (a misspelt key is "unknown", not "cannot change"; a
         # bad value names the command line, not the run's saved config)
         validate(TrainAppSchema, plain, sources["app"])
+        check_command_line_resume(plain, sources["app"])
         if out_dir.resolve() != run_dir.resolve():
             raise ConfigError(
                 sources["app"],
@@ -423,15 +425,15 @@ def main(cfg: Any) -> dict[str, Any] | None:
         tables = check_config(plain, sources)  # every check before anything is printed or built
     except ConfigError as exc:
         raise blamed_on_setter(exc, sources) from None
-    if resume_state is None:
-        check_seed_count(plain, sources["app"])
     from mddpg.runs.transfer import check_transfer, transfer_note
 
-    check_transfer(plain, sources["app"])
-    if resume_state is not None:
+    if resume_state is None:
+        check_seed_count(plain, sources["app"])
+        check_transfer(plain, sources["app"])
+    else:  # a resumed transfer run continues from its own checkpoint (init_from: its record)
         check_resume(plain, out_dir, resume_states or [resume_state])
     summary = config_summary(tables, hc.runtime.choices)
-    if transfer_note(plain):
+    if resume_state is None and transfer_note(plain):
         summary += "\n" + transfer_note(plain)
     if resume_state is not None:
         print(f"resuming {out_dir} at episode {resume_state['episode']}")

@@ -160,13 +160,21 @@ class TrainAppSchema(Schema):
                 "found true without init_from; allowed: false, or init_from=<run folder> to "
                 "start from its replay",
             )
-        if self.init_from and self.resume:
-            raise Invalid(
-                "init_from",
-                f"found '{self.init_from}' with resume; allowed: one of them (a resumed run "
-                "continues from its own checkpoint)",
-            )
         return self
+
+
+def check_command_line_resume(cfg: Mapping[str, Any], source: str) -> None:
+    """``resume=`` given with ``init_from=`` on one command line: a ConfigError (a resumed
+    run continues from its own checkpoint). Checked on the command's config, before the run's
+    saved one is merged in: a resumed transfer run's saved config keeps its ``init_from``, the
+    record of where it started."""
+    if cfg.get("resume") and cfg.get("init_from"):
+        raise ConfigError(
+            source,
+            "init_from",
+            f"found '{cfg['init_from']}' with resume; allowed: one of them (a resumed run "
+            "continues from its own checkpoint)",
+        )
 
 
 @dataclass(frozen=True)

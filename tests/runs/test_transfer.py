@@ -66,6 +66,31 @@ def test_a_transferred_run_trains_and_says_so(trained_run, tmp_path):
     assert set(summary) == {"mddpg", "p_controller"}
 
 
+def test_a_transfer_run_resumes_from_its_own_checkpoint(trained_run, tmp_path):
+    """Its saved config keeps init_from (where it started), which with resume= was refused:
+    a transfer run could never be resumed. Now it continues, and keeps the record."""
+    import subprocess
+    import sys
+
+    run = tmp_path / "transfer"
+    quiet = ["train.progress=false", "train.tensorboard=false"]
+
+    def cli(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "mddpg.train", *args], capture_output=True,
+                              text=True, cwd=tmp_path, timeout=300)  # fmt: skip
+
+    first = cli(*TINY, *quiet, f"init_from={trained_run}", f"hydra.run.dir={run}")
+    assert first.returncode == 0, first.stderr[-2000:]
+    again = cli(f"resume={run}", "train.episodes=8")
+    assert again.returncode == 0, again.stderr[-2000:]
+    with (run / "metrics.csv").open() as fh:
+        assert [int(r["episode"]) for r in csv.DictReader(fh)] == list(range(8))
+    assert load_checkpoint(run / CHECKPOINT)["config"]["init_from"] == str(trained_run)
+    both = cli(f"resume={run}", f"init_from={trained_run}", "train.episodes=9")
+    assert both.returncode == 1 and "init_from: found" in both.stderr
+    assert "with resume; allowed: one of them" in both.stderr
+
+
 @pytest.mark.parametrize(
     ("override", "key", "text"),
     [
@@ -93,8 +118,12 @@ def test_missing_folder_and_bad_combinations(tmp_path):
         check_transfer(composed([f"init_from={tmp_path}"]), "conf/train.yaml")
     with pytest.raises(ConfigError, match="init_replay: found true without init_from"):
         check_config(composed(["init_replay=true"]), {"app": "conf/train.yaml"})
+    from mddpg.runs.compose import check_command_line_resume
+
+    both = composed([f"init_from={tmp_path}", f"resume={tmp_path}"])
     with pytest.raises(ConfigError, match="init_from: found .* with resume"):
-        check_config(composed([f"init_from={tmp_path}", f"resume={tmp_path}"]))
+        check_command_line_resume(both, "conf/train.yaml")
+    check_config(both)  # a resumed transfer run's saved config holds both: fine there
 
 
 @pytest.mark.parametrize(
