@@ -62,10 +62,16 @@ def init_from_run(parts: Any, state: Mapping[str, Any], with_replay: bool) -> No
 
     The agent keeps its own optimiser state (fresh) and update count (0): only the four
     networks are taken, through :meth:`mddpg.agent.DDPG.load_state_dict` (in place, so the
-    acting policy and the explorer's perturbed copy follow)."""
+    acting policy and the explorer's perturbed copy follow). The actors keep this run's
+    ``action_bound`` (its ``controller.b``): the bound is a setting, not a learnt weight (a
+    source trained with another b would otherwise bound this run's actions by its own)."""
     fresh = parts.agent.state_dict()
     for name in _NETWORKS:
-        fresh[name] = state["agent"][name]
+        ours = fresh[name]
+        fresh[name] = {
+            k: (ours[k] if k.endswith("action_bound") and k in ours else v)
+            for k, v in state["agent"][name].items()
+        }
     parts.agent.load_state_dict(fresh)
     if with_replay:
         parts.replay.load_state_dict(state["replay"])

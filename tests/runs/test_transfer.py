@@ -51,6 +51,19 @@ def test_init_from_copies_networks_not_optimisers(trained_run):
     np.testing.assert_allclose(parts.agent.act(obs), parts.agent.act_reference(obs), atol=1e-6)
 
 
+def test_the_actors_keep_this_runs_action_bound(trained_run):
+    """A source trained with b = 0.2, this run with b = 0.1: actions within [-0.1, 0.1]
+    (before: the source's bound was copied with the weights)."""
+    cfg = composed([*TINY, f"init_from={trained_run}", "controller.b=0.1"])
+    parts = build(cfg)
+    init_from_run(parts, check_transfer(cfg, "test"), with_replay=False)
+    state = parts.agent.state_dict()
+    for net in ("actor", "actor_target"):
+        assert float(state[net]["action_bound"]) == pytest.approx(0.1)
+    obs = np.random.default_rng(0).normal(0, 3, (64, 12)).astype(np.float32)
+    assert np.abs(parts.agent.act(obs)).max() <= 0.1 + 1e-7
+
+
 def test_init_replay_copies_the_buffer(trained_run):
     state = load_checkpoint(trained_run / CHECKPOINT)
     cfg = composed([*TINY, f"init_from={trained_run}", "init_replay=true"])
