@@ -386,7 +386,13 @@ def main(cfg: Any) -> dict[str, Any] | None:
     from hydra.core.hydra_config import HydraConfig
 
     from mddpg.config import to_plain
-    from mddpg.runs.parallel import is_parallel_run, load_parallel, seed_folder, train_parallel
+    from mddpg.runs.parallel import (
+        check_seeds_agree,
+        is_parallel_run,
+        load_parallel,
+        seed_folder,
+        train_parallel,
+    )
 
     plain = to_plain(cfg)
     hc = HydraConfig.get()
@@ -399,6 +405,7 @@ def main(cfg: Any) -> dict[str, Any] | None:
         if is_parallel_run(Path(str(plain["resume"]))):  # seeds in lockstep: seed_<k>/ each
             run_dir = Path(str(plain["resume"]))
             saved, resume_states = load_parallel(run_dir)
+            check_seeds_agree(run_dir, resume_states, given)
             resume_state = resume_states[0]
         else:
             run_dir = run_folder(plain["resume"], "resume", "")
@@ -436,7 +443,9 @@ def main(cfg: Any) -> dict[str, Any] | None:
     if resume_state is None and transfer_note(plain):
         summary += "\n" + transfer_note(plain)
     if resume_state is not None:
-        print(f"resuming {out_dir} at episode {resume_state['episode']}")
+        done = sorted({int(st["episode"]) for st in (resume_states or [resume_state])})
+        at = f"episode {done[0]}" if len(done) == 1 else f"episodes {done[0]}-{done[-1]} (seeds)"
+        print(f"resuming {out_dir} at {at}")
     print(summary)
     (out_dir / "config_summary.txt").write_text(summary + "\n")
     for warning in (

@@ -126,6 +126,39 @@ def load_parallel(folder: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return cfg, states
 
 
+def _flat(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, Mapping) and value:
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def check_seeds_agree(folder: Path, states: Sequence[Mapping[str, Any]], given: Sequence[str]):
+    """A parallel run resumed as a whole trains every seed with one config (the first
+    seed's, plus the keys ``given`` on the command line). A seed resumed alone with other
+    settings (``resume=<run>/seed_1 train.episodes=100``) would have them replaced silently:
+    a :class:`ResumeError` naming the first key where a seed's saved config differs from the
+    first seed's and that the command line does not set."""
+    first = _flat(states[0]["config"])
+    for state in states[1:]:
+        mine = _flat(state["config"])
+        seed = mine.get("seed")
+        for key in sorted(set(first) | set(mine)):
+            if key in ("seed", "resume") or any(key == g or key.startswith(g + ".") for g in given):
+                continue
+            if first.get(key) != mine.get(key):
+                raise ResumeError(
+                    str(seed_folder(folder, int(seed)) / CHECKPOINT),
+                    key,
+                    f"found {mine.get(key)!r}, seed {first.get('seed')}'s is {first.get(key)!r} "
+                    "(a seed resumed alone with other settings); allowed: the same for every "
+                    f"seed: give {key}=<value> with resume={folder} to set it for all of them",
+                )
+
+
 class _SeedYaml:
     """The seeds' ``.hydra/config.yaml`` texts: the first config rendered by OmegaConf, the
     next ones (configs equal to it but for ``seed``, as :func:`seed_config` makes them) that

@@ -32,6 +32,35 @@ def test_seeds_then_resume_from_the_command_line(tmp_path):
         assert _rows(run / f"seed_{seed}" / "metrics.csv") == list(range(6))
 
 
+def test_a_seed_resumed_alone_with_other_settings_is_not_overridden_silently(tmp_path):
+    """seed_6 resumed alone to 8 episodes, then the whole run resumed with no episodes given:
+    refused naming the key (before: seed 5's config, 4 episodes, applied to both, and seed 6
+    said to resume at episode 4). Given on the command line, it holds for every seed."""
+    run = tmp_path / "run"
+
+    def cli(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "mddpg.train", *args], capture_output=True,
+                              text=True, timeout=180)  # fmt: skip
+
+    assert (
+        cli("seeds=2", "seed=5", "train.episodes=4", *TINY, f"hydra.run.dir={run}").returncode == 0
+    )
+    alone = cli(f"resume={run}/seed_6", "train.episodes=8")
+    assert alone.returncode == 0, alone.stderr[-2000:]
+    whole = cli(f"resume={run}")
+    assert whole.returncode == 1
+    assert whole.stderr.strip() == (
+        f"error: {run}/seed_6/checkpoint.pt: train.episodes: found 8, seed 5's is 4 (a seed "
+        f"resumed alone with other settings); allowed: the same for every seed: give "
+        f"train.episodes=<value> with resume={run} to set it for all of them"
+    )
+    both = cli(f"resume={run}", "train.episodes=10")
+    assert both.returncode == 0, both.stderr[-2000:]
+    assert f"resuming {run} at episodes 4-8 (seeds)" in both.stdout
+    for seed in (5, 6):
+        assert _rows(run / f"seed_{seed}" / "metrics.csv") == list(range(10))
+
+
 def test_lockstep_refuses_the_robot_and_async_before_anything_runs():
     cmd = [sys.executable, "-m", "mddpg.train", "seeds=2", "env=robot"]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)

@@ -21,7 +21,8 @@ from mddpg.agent.ddpg import DDPG, DDPGConfig
 from mddpg.agent.fast_stacked import FastStackedDDPG
 from mddpg.agent.replay import Batch
 from mddpg.agent.stacked import StackedBatch, StackedDDPG
-from tests.parallel.test_stacked import CONFIGS, _flat, _max_difference
+
+from .test_stacked import CONFIGS, _flat, _max_difference
 
 
 @pytest.fixture
