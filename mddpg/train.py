@@ -456,30 +456,36 @@ def main(cfg: Any) -> dict[str, Any] | None:
             log.warning("%s", warning)
     parallel = int(plain["train"].get("parallel_seeds", 1)) > 1
     try:
-        if parallel:
-            summary = train_parallel(plain, out_dir, sources, resume_states)
-        else:
-            summary = train(plain, out_dir, sources, resume_state)
-    except KeyboardInterrupt:
-        raise SystemExit(f"interrupted; {kept_episodes(out_dir)}; {resume_hint(out_dir)}") from None
-    except FloatingPointError as exc:
-        raise SystemExit(f"error: {exc}") from None
-    except RuleEvaluationError as exc:  # a rule table that does not cover what training met
-        raise SystemExit(
-            f"error: {exc}\nfound while training: {kept_episodes(out_dir)}; fix the table (a "
-            "copy in ./rules/, see mddpg-init) and start a new run"
-        ) from None
-    except RuntimeError as exc:  # the robot: a link that could not recover, a failed search
-        from mddpg.robot.env import SearchFailed
-        from mddpg.robot.errors import LinkError
-        from mddpg.runs.async_loop import LearnerFailed
+        try:
+            if parallel:
+                summary = train_parallel(plain, out_dir, sources, resume_states)
+            else:
+                summary = train(plain, out_dir, sources, resume_state)
+        except KeyboardInterrupt:
+            kept = kept_episodes(out_dir)
+            raise SystemExit(f"interrupted; {kept}; {resume_hint(out_dir)}") from None
+        except FloatingPointError as exc:
+            raise SystemExit(f"error: {exc}") from None
+        except RuleEvaluationError as exc:  # a rule table that does not cover what training met
+            raise SystemExit(
+                f"error: {exc}\nfound while training: {kept_episodes(out_dir)}; fix the table (a "
+                "copy in ./rules/, see mddpg-init) and start a new run"
+            ) from None
+        except RuntimeError as exc:  # the robot: a link that could not recover, a failed search
+            from mddpg.robot.env import SearchFailed
+            from mddpg.robot.errors import LinkError
+            from mddpg.runs.async_loop import LearnerFailed
 
-        if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
-            raise
-        hint = resume_hint(out_dir)
-        if not hint.startswith(NOTHING_KEPT):
-            hint = f"the robot was stopped where it failed; {kept_episodes(out_dir)}; {hint}"
-        raise SystemExit(f"error: {type(exc).__name__}: {exc}\n{hint}") from None
+            if not isinstance(exc, LinkError | SearchFailed | LearnerFailed):
+                raise
+            hint = resume_hint(out_dir)
+            if not hint.startswith(NOTHING_KEPT):
+                hint = f"the robot was stopped where it failed; {kept_episodes(out_dir)}; {hint}"
+            raise SystemExit(f"error: {type(exc).__name__}: {exc}\n{hint}") from None
+    except Exception:  # stopped before its first episode ended (an error at the start): the
+        if resume_state is None:  # folder is not left marked as a run the command refuses
+            forget_empty_run(out_dir)
+        raise
     if plain.get("objective") == "steps":  # what a sweeper minimises
         from mddpg.runs.objective import steps_objective
 

@@ -61,6 +61,35 @@ def test_a_seed_resumed_alone_with_other_settings_is_not_overridden_silently(tmp
         assert _rows(run / f"seed_{seed}" / "metrics.csv") == list(range(10))
 
 
+BOOM = """
+import sys
+import mddpg.runs.lockstep as lockstep
+def boom(*args, **kwargs):
+    raise AttributeError("'NoneType' object has no attribute '_invalidate_flags_cache'")
+lockstep.Lockstep.__init__ = boom
+sys.argv = ["mddpg-train", *sys.argv[1:]]
+from mddpg.train import main
+main()
+"""
+
+
+def test_an_error_before_the_first_episode_leaves_the_folder_usable(tmp_path):
+    """An error after parallel.yaml is written, before any episode (as an interrupt that
+    OmegaConf turned into another error): the folder is not left marked as a run (before:
+    the same command was refused, 'holds a run already (parallel.yaml)', and resume= found
+    no checkpoint)."""
+    run = tmp_path / "run"
+    args = ["seeds=2", "train.episodes=2", *TINY, f"hydra.run.dir={run}"]
+    failed = subprocess.run([sys.executable, "-c", BOOM, *args], capture_output=True, text=True,
+                            timeout=180)  # fmt: skip
+    assert failed.returncode != 0 and "_invalidate_flags_cache" in failed.stderr
+    assert not (run / "parallel.yaml").exists()
+    again = subprocess.run([sys.executable, "-m", "mddpg.train", *args], capture_output=True,
+                           text=True, timeout=180)  # fmt: skip
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert _rows(run / "seed_1" / "metrics.csv") == [0, 1]
+
+
 def test_lockstep_refuses_the_robot_and_async_before_anything_runs():
     cmd = [sys.executable, "-m", "mddpg.train", "seeds=2", "env=robot"]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
