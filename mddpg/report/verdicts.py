@@ -13,7 +13,7 @@ oriented so that ``d > 0`` means ``a`` is better.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -262,30 +262,6 @@ def _rows(
     item of a ``where`` list that no run has (:func:`_missing_items`)."""
     side_a, side_b = comparison.sides()
     label = comparison.label or metric.title(settings.last_n)
-    base = select(variants, comparison.where)
-    notes = _missing_items(variants, dict(comparison.where), "where") if base else []
-    for side, name in ((side_a, "side a"), (side_b, "side b")):
-        if base and side.value is None and side.where:
-            notes += _missing_items(base, dict(side.where), name)
-    rows = _matched_rows(claim, index, comparison, metric, variants, settings)
-    missing = [
-        Row(claim.id, index, label, metric, comparison.expect, float(comparison.margin),
-            side_a.text(), side_b.text(), note=note)
-        for note in notes
-    ]  # fmt: skip
-    return rows + missing
-
-
-def _matched_rows(
-    claim: Claim,
-    index: int,
-    comparison: Comparison,
-    metric: MetricSpec,
-    variants: Sequence[Variant],
-    settings: Settings,
-) -> list[Row]:
-    side_a, side_b = comparison.sides()
-    label = comparison.label or metric.title(settings.last_n)
 
     def row(**kw: object) -> Row:
         return Row(
@@ -300,6 +276,23 @@ def _matched_rows(
             **kw,  # type: ignore[arg-type]
         )
 
+    base = select(variants, comparison.where)
+    notes = _missing_items(variants, dict(comparison.where), "where") if base else []
+    for side, name in ((side_a, "side a"), (side_b, "side b")):
+        if base and side.value is None and side.where:
+            notes += _missing_items(base, dict(side.where), name)
+    matched = _matched_rows(comparison, variants, settings, row)
+    return matched + [row(note=note) for note in notes]
+
+
+def _matched_rows(
+    comparison: Comparison,
+    variants: Sequence[Variant],
+    settings: Settings,
+    row: Callable[..., Row],
+) -> list[Row]:
+    """One row per pair of variants the comparison compares (``row`` makes a row of it)."""
+    side_a, side_b = comparison.sides()
     base = select(variants, comparison.where)
     if not base:
         return [row(note=_missing_note(variants, dict(comparison.where), "where"))]
